@@ -1,0 +1,783 @@
+//! Model files: a chain, its actuators and its problem, written as TOML.
+//!
+//! Every error names the file, the line and column, and the field. Numbers
+//! may be written as expressions (`"3*pi/4"`, `"-90 deg"`, see [`crate::expr`]).
+//! The format is documented by the files in `models/`.
+
+use crate::{expr, Actuation, Attachment, Chain, NamedPoint, PointForce, PointMass, Segment};
+use serde::Deserialize;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use toml::Spanned;
+
+/// The criterion names a problem may list, in the thesis' order.
+pub const CRITERIA: [&str; 5] = ["cc", "ct", "qj", "qa", "qv"];
+
+/// A model file that could not be read or is invalid.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{}:{line}:{column}: {field}: {message}", file.display())]
+pub struct ModelError {
+    /// The file.
+    pub file: PathBuf,
+    /// 1-based line (0 when unknown).
+    pub line: usize,
+    /// 1-based column (0 when unknown).
+    pub column: usize,
+    /// The field at fault, as a path (`segment[2].mass`).
+    pub field: String,
+    /// What was found and what was expected.
+    pub message: String,
+}
+
+/// A station of the time grid named in a condition.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Station {
+    /// `t = 0`.
+    Start,
+    /// `t = T`.
+    End,
+    /// Station `j` (0 ..= N_t).
+    Index(usize),
+}
+
+/// Prescribed values at one station: `q_i` and `q̇_i` by coordinate index.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Condition {
+    /// Where.
+    pub at: Station,
+    /// `(coordinate, value)` of prescribed positions (rad or m).
+    pub q: Vec<(usize, f64)>,
+    /// `(coordinate, value)` of prescribed velocities.
+    pub qdot: Vec<(usize, f64)>,
+}
+
+/// `lower <= Σ coefficient·q_i <= upper` at every station.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Restriction {
+    /// Readable name (`"0 <= elbow <= 3*pi/4"`).
+    pub name: String,
+    /// `(coordinate, coefficient)`.
+    pub terms: Vec<(usize, f64)>,
+    /// Lower bound (may be −∞).
+    pub lower: f64,
+    /// Upper bound (may be +∞).
+    pub upper: f64,
+}
+
+/// The weights α of the five criteria, used one at a time or mixed.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Weights {
+    /// α_cc.
+    pub cc: f64,
+    /// α_ct.
+    pub ct: f64,
+    /// α_qj.
+    pub qj: f64,
+    /// α_qa.
+    pub qa: f64,
+    /// α_qv.
+    pub qv: f64,
+}
+
+impl Default for Weights {
+    /// The thesis' scalings for the arm: α_cc = 1, α_ct = 1e-4, α_qj = 1e-6,
+    /// α_qa = 1e-4, α_qv = 1e-2.
+    fn default() -> Self {
+        Weights { cc: 1.0, ct: 1e-4, qj: 1e-6, qa: 1e-4, qv: 1e-2 }
+    }
+}
+
+impl Weights {
+    /// The weight of a criterion by name.
+    pub fn get(&self, name: &str) -> Option<f64> {
+        match name {
+            "cc" => Some(self.cc),
+            "ct" => Some(self.ct),
+            "qj" => Some(self.qj),
+            "qa" => Some(self.qa),
+            "qv" => Some(self.qv),
+            _ => None,
+        }
+    }
+}
+
+/// A named change of the base problem (another duration, extra conditions).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Variant {
+    /// Name (`"zero_end_acc"`).
+    pub name: String,
+    /// What it changes and why.
+    pub description: String,
+    /// Criteria to run it with (default: the problem's).
+    pub criteria: Option<Vec<String>>,
+    /// Override of [`ProblemSpec::zero_end_accelerations`].
+    pub zero_end_accelerations: Option<bool>,
+    /// Override of [`ProblemSpec::control_bounds`].
+    pub control_bounds: Option<bool>,
+    /// Override of the duration.
+    pub duration: Option<f64>,
+    /// Override of N_t.
+    pub nt: Option<usize>,
+    /// Override of N_k.
+    pub nk: Option<usize>,
+}
+
+/// The optimal-control problem of a model file, by coordinate index.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ProblemSpec {
+    /// T (s).
+    pub duration: f64,
+    /// N_t.
+    pub nt: usize,
+    /// N_k.
+    pub nk: usize,
+    /// Criteria the bench runs, one at a time.
+    pub criteria: Vec<String>,
+    /// The weight of each criterion.
+    pub weights: Weights,
+    /// Whether the actuators' bounds are enforced.
+    pub control_bounds: bool,
+    /// Whether `a = 0` is imposed at `t = 0` and `t = T`.
+    pub zero_end_accelerations: bool,
+    /// Prescribed states.
+    pub conditions: Vec<Condition>,
+    /// Linear restrictions in q at every station.
+    pub restrictions: Vec<Restriction>,
+    /// Named variants.
+    pub variants: Vec<Variant>,
+}
+
+impl ProblemSpec {
+    /// The problem with a variant's overrides applied.
+    pub fn with_variant(&self, v: &Variant) -> ProblemSpec {
+        let mut p = self.clone();
+        if let Some(c) = &v.criteria {
+            p.criteria = c.clone();
+        }
+        p.zero_end_accelerations = v.zero_end_accelerations.unwrap_or(p.zero_end_accelerations);
+        p.control_bounds = v.control_bounds.unwrap_or(p.control_bounds);
+        p.duration = v.duration.unwrap_or(p.duration);
+        p.nt = v.nt.unwrap_or(p.nt);
+        p.nk = v.nk.unwrap_or(p.nk);
+        p.variants.clear();
+        p
+    }
+}
+
+/// A whole model file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModelFile {
+    /// Where it was read from.
+    pub path: PathBuf,
+    /// Short name (`"arm_sagittal"`).
+    pub name: String,
+    /// One-line title.
+    pub title: String,
+    /// The mechanics.
+    pub chain: Chain,
+    /// The actuators.
+    pub actuation: Actuation,
+    /// The problem.
+    pub problem: ProblemSpec,
+}
+
+// ---------------------------------------------------------------- raw serde layer
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(untagged)]
+enum Num {
+    Float(f64),
+    Int(i64),
+    Text(String),
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(untagged)]
+enum NumOrPair {
+    One(Num),
+    Two([Num; 2]),
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FileSpec {
+    name: String,
+    title: Option<String>,
+    gravity: Option<[Num; 2]>,
+    base: Option<[Num; 2]>,
+    coordinate: Vec<Spanned<CoordinateSpec>>,
+    segment: Vec<Spanned<SegmentSpec>>,
+    #[serde(default)]
+    point: Vec<Spanned<PointSpec>>,
+    #[serde(default)]
+    point_mass: Vec<Spanned<PointMassSpec>>,
+    #[serde(default)]
+    point_force: Vec<Spanned<PointForceSpec>>,
+    actuator: Vec<Spanned<ActuatorSpec>>,
+    problem: Spanned<ProblemFile>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct CoordinateSpec {
+    name: String,
+    #[allow(dead_code)]
+    description: Option<String>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SegmentSpec {
+    name: String,
+    length: Num,
+    mass: Num,
+    com: NumOrPair,
+    inertia: Num,
+    inertia_about: Option<String>,
+    angle: AngleSpec,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct AngleSpec {
+    coordinate: String,
+    relative_to: Option<String>,
+    sign: Option<Num>,
+    offset: Option<Num>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PointSpec {
+    name: String,
+    segment: String,
+    at: NumOrPair,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PointMassSpec {
+    point: String,
+    mass: Num,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PointForceSpec {
+    point: String,
+    force: [Num; 2],
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ActuatorSpec {
+    name: String,
+    unit: Option<String>,
+    joint: Option<String>,
+    #[serde(default)]
+    joints: BTreeMap<String, Num>,
+    #[serde(default)]
+    coordinates: BTreeMap<String, Num>,
+    gain: Option<Num>,
+    lower: Option<Num>,
+    upper: Option<Num>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ProblemFile {
+    duration: Num,
+    nt: i64,
+    nk: i64,
+    criteria: Vec<String>,
+    weights: Option<Weights>,
+    control_bounds: Option<bool>,
+    zero_end_accelerations: Option<bool>,
+    #[serde(default)]
+    condition: Vec<Spanned<ConditionSpec>>,
+    #[serde(default)]
+    restriction: Vec<Spanned<RestrictionSpec>>,
+    #[serde(default)]
+    variant: Vec<Spanned<VariantSpec>>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(untagged)]
+enum AtSpec {
+    Name(String),
+    Index(i64),
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ConditionSpec {
+    at: AtSpec,
+    #[serde(default)]
+    q: BTreeMap<String, Num>,
+    #[serde(default)]
+    qdot: BTreeMap<String, Num>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RestrictionSpec {
+    name: Option<String>,
+    terms: BTreeMap<String, Num>,
+    lower: Option<Num>,
+    upper: Option<Num>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct VariantSpec {
+    name: String,
+    description: Option<String>,
+    criteria: Option<Vec<String>>,
+    zero_end_accelerations: Option<bool>,
+    control_bounds: Option<bool>,
+    duration: Option<Num>,
+    nt: Option<i64>,
+    nk: Option<i64>,
+}
+
+// ---------------------------------------------------------------- conversion
+
+struct Ctx<'a> {
+    file: &'a Path,
+    text: &'a str,
+}
+
+impl Ctx<'_> {
+    fn err(&self, offset: usize, field: impl Into<String>, message: impl Into<String>) -> ModelError {
+        let before = &self.text[..offset.min(self.text.len())];
+        let line = before.matches('\n').count() + 1;
+        let column = before.len() - before.rfind('\n').map_or(0, |i| i + 1) + 1;
+        ModelError { file: self.file.to_path_buf(), line, column, field: field.into(), message: message.into() }
+    }
+
+    fn num(&self, at: usize, field: &str, n: &Num) -> Result<f64, ModelError> {
+        match n {
+            Num::Float(x) if x.is_finite() => Ok(*x),
+            Num::Float(x) => Err(self.err(at, field, format!("expected a finite number, found {x}"))),
+            Num::Int(i) => Ok(*i as f64),
+            Num::Text(t) => expr::eval(t).map_err(|e| self.err(at, field, e)),
+        }
+    }
+
+    fn pair(&self, at: usize, field: &str, n: &NumOrPair) -> Result<[f64; 2], ModelError> {
+        match n {
+            NumOrPair::One(x) => Ok([self.num(at, field, x)?, 0.0]),
+            NumOrPair::Two([a, b]) => Ok([self.num(at, field, a)?, self.num(at, field, b)?]),
+        }
+    }
+}
+
+/// The closest of `candidates` to `name`, if close enough to suggest.
+fn did_you_mean<'a>(name: &str, candidates: impl IntoIterator<Item = &'a str>) -> String {
+    fn distance(a: &str, b: &str) -> usize {
+        let b: Vec<char> = b.chars().collect();
+        let mut row: Vec<usize> = (0..=b.len()).collect();
+        for (i, ca) in a.chars().enumerate() {
+            let mut prev = row[0];
+            row[0] = i + 1;
+            for (j, cb) in b.iter().enumerate() {
+                let cur = row[j + 1];
+                row[j + 1] = (prev + usize::from(ca != *cb)).min(row[j] + 1).min(row[j + 1] + 1);
+                prev = cur;
+            }
+        }
+        row[b.len()]
+    }
+    let all: Vec<&str> = candidates.into_iter().collect();
+    let best = all.iter().min_by_key(|c| distance(name, c));
+    let list = all.join(", ");
+    match best {
+        Some(b) if distance(name, b) <= 2.max(name.len() / 3) => format!("did you mean \"{b}\"? (known: {list})"),
+        _ => format!("known: {list}"),
+    }
+}
+
+fn lookup(ctx: &Ctx, at: usize, field: &str, kind: &str, name: &str, names: &[String]) -> Result<usize, ModelError> {
+    names.iter().position(|n| n == name).ok_or_else(|| {
+        ctx.err(at, field, format!("no {kind} named \"{name}\"; {}", did_you_mean(name, names.iter().map(String::as_str))))
+    })
+}
+
+fn unique(ctx: &Ctx, at: usize, field: &str, name: &str, seen: &[String]) -> Result<(), ModelError> {
+    if seen.iter().any(|s| s == name) {
+        return Err(ctx.err(at, field, format!("the name \"{name}\" is used twice")));
+    }
+    if name.is_empty() {
+        return Err(ctx.err(at, field, "a name may not be empty"));
+    }
+    Ok(())
+}
+
+/// Reads and validates a model file.
+pub fn load(path: &Path) -> Result<ModelFile, ModelError> {
+    let text = std::fs::read_to_string(path).map_err(|e| ModelError {
+        file: path.to_path_buf(),
+        line: 0,
+        column: 0,
+        field: "(file)".into(),
+        message: format!("cannot read: {e}"),
+    })?;
+    parse(path, &text)
+}
+
+/// Parses and validates model-file text; `path` is used in messages.
+pub fn parse(path: &Path, text: &str) -> Result<ModelFile, ModelError> {
+    let ctx = Ctx { file: path, text };
+    let spec: FileSpec = toml::from_str(text).map_err(|e| {
+        let offset = e.span().map_or(0, |s| s.start);
+        let message = e.message().to_string();
+        let mut err = ctx.err(offset, "(syntax)", message);
+        if offset == 0 {
+            err.line = 0;
+            err.column = 0;
+        }
+        err
+    })?;
+
+    // Coordinates.
+    let mut coordinates: Vec<String> = Vec::new();
+    for (i, c) in spec.coordinate.iter().enumerate() {
+        unique(&ctx, c.span().start, &format!("coordinate[{i}].name"), &c.get_ref().name, &coordinates)?;
+        coordinates.push(c.get_ref().name.clone());
+    }
+    if coordinates.is_empty() {
+        return Err(ctx.err(0, "coordinate", "a model needs at least one [[coordinate]]"));
+    }
+    let nd = coordinates.len();
+
+    // Segments and the angle map.
+    let mut names: Vec<String> = Vec::new();
+    let mut segments = Vec::new();
+    let mut angle_map: Vec<f64> = Vec::new();
+    let mut angle_offset = Vec::new();
+    for (k, s) in spec.segment.iter().enumerate() {
+        let at = s.span().start;
+        let s = s.get_ref();
+        let f = |name: &str| format!("segment[{k}].{name}");
+        unique(&ctx, at, &f("name"), &s.name, &names)?;
+        let length = ctx.num(at, &f("length"), &s.length)?;
+        if length <= 0.0 {
+            return Err(ctx.err(at, f("length"), format!("expected a length > 0 m, found {length}")));
+        }
+        let mass = ctx.num(at, &f("mass"), &s.mass)?;
+        if mass < 0.0 {
+            return Err(ctx.err(at, f("mass"), format!("expected a mass >= 0 kg, found {mass}")));
+        }
+        let com = ctx.pair(at, &f("com"), &s.com)?;
+        let mut inertia = ctx.num(at, &f("inertia"), &s.inertia)?;
+        match s.inertia_about.as_deref() {
+            None | Some("com") => {}
+            Some("proximal") => {
+                // Parallel-axis theorem: I_com = I_proximal − m |com|².
+                inertia -= mass * (com[0] * com[0] + com[1] * com[1]);
+            }
+            Some(other) => {
+                return Err(ctx.err(at, f("inertia_about"), format!("expected \"com\" or \"proximal\", found \"{other}\"")))
+            }
+        }
+        if inertia < 0.0 {
+            return Err(ctx.err(at, f("inertia"), format!("the inertia about the centre of mass is {inertia} < 0 kg m²")));
+        }
+        let a = &s.angle;
+        let j = lookup(&ctx, at, &f("angle.coordinate"), "coordinate", &a.coordinate, &coordinates)?;
+        let sign = match &a.sign {
+            Some(n) => ctx.num(at, &f("angle.sign"), n)?,
+            None => 1.0,
+        };
+        let mut row = vec![0.0; nd];
+        let mut offset = match &a.offset {
+            Some(n) => ctx.num(at, &f("angle.offset"), n)?,
+            None => 0.0,
+        };
+        match a.relative_to.as_deref() {
+            None | Some("ground") => {}
+            Some(parent) => {
+                let p = lookup(&ctx, at, &f("angle.relative_to"), "earlier segment", parent, &names)?;
+                row.copy_from_slice(&angle_map[p * nd..(p + 1) * nd]);
+                offset += angle_offset[p];
+            }
+        }
+        row[j] += sign;
+        angle_map.extend_from_slice(&row);
+        angle_offset.push(offset);
+        names.push(s.name.clone());
+        segments.push(Segment { name: s.name.clone(), length, mass, com, inertia });
+    }
+    if segments.is_empty() {
+        return Err(ctx.err(0, "segment", "a model needs at least one [[segment]]"));
+    }
+
+    let gravity = match &spec.gravity {
+        Some([x, y]) => [ctx.num(0, "gravity", x)?, ctx.num(0, "gravity", y)?],
+        None => [0.0, -9.81],
+    };
+    let base = match &spec.base {
+        Some([x, y]) => [ctx.num(0, "base", x)?, ctx.num(0, "base", y)?],
+        None => [0.0, 0.0],
+    };
+
+    // Points, point masses, point forces.
+    let mut points: Vec<NamedPoint> = Vec::new();
+    let mut point_names: Vec<String> = Vec::new();
+    for (i, p) in spec.point.iter().enumerate() {
+        let at = p.span().start;
+        let p = p.get_ref();
+        unique(&ctx, at, &format!("point[{i}].name"), &p.name, &point_names)?;
+        let segment = lookup(&ctx, at, &format!("point[{i}].segment"), "segment", &p.segment, &names)?;
+        let local = ctx.pair(at, &format!("point[{i}].at"), &p.at)?;
+        points.push(NamedPoint { name: p.name.clone(), at: Attachment { segment, local } });
+        point_names.push(p.name.clone());
+    }
+    let mut point_masses = Vec::new();
+    for (i, pm) in spec.point_mass.iter().enumerate() {
+        let at = pm.span().start;
+        let pm = pm.get_ref();
+        let p = lookup(&ctx, at, &format!("point_mass[{i}].point"), "point", &pm.point, &point_names)?;
+        let mass = ctx.num(at, &format!("point_mass[{i}].mass"), &pm.mass)?;
+        if mass < 0.0 {
+            return Err(ctx.err(at, format!("point_mass[{i}].mass"), format!("expected a mass >= 0 kg, found {mass}")));
+        }
+        point_masses.push(PointMass { at: points[p].at.clone(), mass });
+    }
+    let mut point_forces = Vec::new();
+    for (i, pf) in spec.point_force.iter().enumerate() {
+        let at = pf.span().start;
+        let pf = pf.get_ref();
+        let field = format!("point_force[{i}]");
+        let p = lookup(&ctx, at, &format!("{field}.point"), "point", &pf.point, &point_names)?;
+        let force = [ctx.num(at, &field, &pf.force[0])?, ctx.num(at, &field, &pf.force[1])?];
+        point_forces.push(PointForce { at: points[p].at.clone(), force });
+    }
+
+    let chain = Chain {
+        coordinates: coordinates.clone(),
+        segments,
+        angle_map,
+        angle_offset,
+        base,
+        gravity,
+        point_masses,
+        point_forces,
+        points,
+    };
+
+    let actuation = actuators(&ctx, &spec.actuator, &chain, &names)?;
+    let problem = problem(&ctx, &spec.problem, &coordinates)?;
+    Ok(ModelFile {
+        path: path.to_path_buf(),
+        name: spec.name.clone(),
+        title: spec.title.clone().unwrap_or_else(|| spec.name.clone()),
+        chain,
+        actuation,
+        problem,
+    })
+}
+
+fn actuators(ctx: &Ctx, specs: &[Spanned<ActuatorSpec>], chain: &Chain, segments: &[String]) -> Result<Actuation, ModelError> {
+    let nd = chain.n_dof();
+    let nc = specs.len();
+    if nc == 0 {
+        return Err(ctx.err(0, "actuator", "a model needs at least one [[actuator]]"));
+    }
+    let mut act = Actuation {
+        names: Vec::new(),
+        units: Vec::new(),
+        matrix: vec![0.0; nd * nc],
+        lower: Vec::new(),
+        upper: Vec::new(),
+    };
+    for (k, s) in specs.iter().enumerate() {
+        let at = s.span().start;
+        let s = s.get_ref();
+        let f = |name: &str| format!("actuator[{k}].{name}");
+        unique(ctx, at, &f("name"), &s.name, &act.names)?;
+        let gain = match &s.gain {
+            Some(g) => ctx.num(at, &f("gain"), g)?,
+            None => 1.0,
+        };
+        let mut column = vec![0.0; nd];
+        // A moment on the relative angle of the joint at the proximal end of
+        // segment j: φ = θ_j − θ_{j−1} (θ_j alone for the ground pin), so its
+        // generalised force is (∂φ/∂q)ᵀ = A_j − A_{j−1}.
+        let mut joint_moment = |j: usize, w: f64| {
+            for i in 0..nd {
+                let parent = if j == 0 { 0.0 } else { chain.angle_map[(j - 1) * nd + i] };
+                column[i] += w * (chain.angle_map[j * nd + i] - parent);
+            }
+        };
+        if let Some(joint) = &s.joint {
+            let j = lookup(ctx, at, &f("joint"), "segment (joint)", joint, segments)?;
+            joint_moment(j, 1.0);
+        }
+        for (name, w) in &s.joints {
+            let j = lookup(ctx, at, &f("joints"), "segment (joint)", name, segments)?;
+            joint_moment(j, ctx.num(at, &f("joints"), w)?);
+        }
+        for (name, w) in &s.coordinates {
+            let i = lookup(ctx, at, &f("coordinates"), "coordinate", name, &chain.coordinates)?;
+            column[i] += ctx.num(at, &f("coordinates"), w)?;
+        }
+        if column.iter().all(|c| *c == 0.0) {
+            return Err(ctx.err(at, f("joint"), "the actuator acts on nothing: give joint, joints or coordinates"));
+        }
+        for i in 0..nd {
+            act.matrix[i * nc + k] = gain * column[i];
+        }
+        let lower = match &s.lower {
+            Some(n) => ctx.num(at, &f("lower"), n)?,
+            None => f64::NEG_INFINITY,
+        };
+        let upper = match &s.upper {
+            Some(n) => ctx.num(at, &f("upper"), n)?,
+            None => f64::INFINITY,
+        };
+        if lower > upper {
+            return Err(ctx.err(at, f("lower"), format!("lower bound {lower} exceeds upper bound {upper}")));
+        }
+        act.names.push(s.name.clone());
+        act.units.push(s.unit.clone().unwrap_or_else(|| "N m".into()));
+        act.lower.push(lower);
+        act.upper.push(upper);
+    }
+    Ok(act)
+}
+
+fn count(ctx: &Ctx, at: usize, field: &str, v: i64, min: i64) -> Result<usize, ModelError> {
+    if v < min {
+        return Err(ctx.err(at, field, format!("expected an integer >= {min}, found {v}")));
+    }
+    Ok(v as usize)
+}
+
+fn criteria(ctx: &Ctx, at: usize, field: &str, list: &[String]) -> Result<Vec<String>, ModelError> {
+    for c in list {
+        if !CRITERIA.contains(&c.as_str()) {
+            return Err(ctx.err(at, field, format!("unknown criterion \"{c}\"; {}", did_you_mean(c, CRITERIA))));
+        }
+    }
+    Ok(list.to_vec())
+}
+
+fn problem(ctx: &Ctx, spec: &Spanned<ProblemFile>, coordinates: &[String]) -> Result<ProblemSpec, ModelError> {
+    let at = spec.span().start;
+    let p = spec.get_ref();
+    let duration = ctx.num(at, "problem.duration", &p.duration)?;
+    if duration <= 0.0 {
+        return Err(ctx.err(at, "problem.duration", format!("expected T > 0 s, found {duration}")));
+    }
+    let nt = count(ctx, at, "problem.nt", p.nt, 1)?;
+    let nk = count(ctx, at, "problem.nk", p.nk, 2)?;
+    let criteria_list = criteria(ctx, at, "problem.criteria", &p.criteria)?;
+
+    let mut conditions = Vec::new();
+    for (i, c) in p.condition.iter().enumerate() {
+        let cat = c.span().start;
+        let c = c.get_ref();
+        let f = |name: &str| format!("problem.condition[{i}].{name}");
+        let station = match &c.at {
+            AtSpec::Name(s) if s == "start" => Station::Start,
+            AtSpec::Name(s) if s == "end" => Station::End,
+            AtSpec::Name(s) => {
+                return Err(ctx.err(cat, f("at"), format!("expected \"start\", \"end\" or a station number, found \"{s}\"")))
+            }
+            AtSpec::Index(j) => Station::Index(count(ctx, cat, &f("at"), *j, 0)?),
+        };
+        let values = |map: &BTreeMap<String, Num>, name: &str| -> Result<Vec<(usize, f64)>, ModelError> {
+            map.iter()
+                .map(|(k, v)| Ok((lookup(ctx, cat, &f(name), "coordinate", k, coordinates)?, ctx.num(cat, &f(name), v)?)))
+                .collect()
+        };
+        let q = values(&c.q, "q")?;
+        let qdot = values(&c.qdot, "qdot")?;
+        conditions.push(Condition { at: station, q, qdot });
+    }
+
+    let mut restrictions = Vec::new();
+    for (i, r) in p.restriction.iter().enumerate() {
+        let rat = r.span().start;
+        let r = r.get_ref();
+        let f = |name: &str| format!("problem.restriction[{i}].{name}");
+        let mut terms = Vec::new();
+        for (k, v) in &r.terms {
+            terms.push((lookup(ctx, rat, &f("terms"), "coordinate", k, coordinates)?, ctx.num(rat, &f("terms"), v)?));
+        }
+        if terms.is_empty() {
+            return Err(ctx.err(rat, f("terms"), "a restriction needs at least one term"));
+        }
+        let lower = match &r.lower {
+            Some(n) => ctx.num(rat, &f("lower"), n)?,
+            None => f64::NEG_INFINITY,
+        };
+        let upper = match &r.upper {
+            Some(n) => ctx.num(rat, &f("upper"), n)?,
+            None => f64::INFINITY,
+        };
+        if lower > upper {
+            return Err(ctx.err(rat, f("lower"), format!("lower bound {lower} exceeds upper bound {upper}")));
+        }
+        if lower == f64::NEG_INFINITY && upper == f64::INFINITY {
+            return Err(ctx.err(rat, f("lower"), "a restriction needs a lower or an upper bound"));
+        }
+        let name = r.name.clone().unwrap_or_else(|| {
+            let sum: Vec<String> = r.terms.keys().map(|k| format!("{} {k}", r.terms[k].as_text())).collect();
+            format!("{lower:.4} <= {} <= {upper:.4}", sum.join(" + "))
+        });
+        restrictions.push(Restriction { name, terms, lower, upper });
+    }
+
+    let mut variants = Vec::new();
+    for (i, v) in p.variant.iter().enumerate() {
+        let vat = v.span().start;
+        let v = v.get_ref();
+        let f = |name: &str| format!("problem.variant[{i}].{name}");
+        let duration = match &v.duration {
+            Some(d) => {
+                let d = ctx.num(vat, &f("duration"), d)?;
+                if d <= 0.0 {
+                    return Err(ctx.err(vat, f("duration"), format!("expected T > 0 s, found {d}")));
+                }
+                Some(d)
+            }
+            None => None,
+        };
+        variants.push(Variant {
+            name: v.name.clone(),
+            description: v.description.clone().unwrap_or_default(),
+            criteria: v.criteria.as_ref().map(|c| criteria(ctx, vat, &f("criteria"), c)).transpose()?,
+            zero_end_accelerations: v.zero_end_accelerations,
+            control_bounds: v.control_bounds,
+            duration,
+            nt: v.nt.map(|n| count(ctx, vat, &f("nt"), n, 1)).transpose()?,
+            nk: v.nk.map(|n| count(ctx, vat, &f("nk"), n, 2)).transpose()?,
+        });
+    }
+
+    Ok(ProblemSpec {
+        duration,
+        nt,
+        nk,
+        criteria: criteria_list,
+        weights: p.weights.unwrap_or_default(),
+        control_bounds: p.control_bounds.unwrap_or(true),
+        zero_end_accelerations: p.zero_end_accelerations.unwrap_or(false),
+        conditions,
+        restrictions,
+        variants,
+    })
+}
+
+impl Num {
+    fn as_text(&self) -> String {
+        match self {
+            Num::Float(x) => format!("{x}"),
+            Num::Int(i) => format!("{i}"),
+            Num::Text(t) => t.clone(),
+        }
+    }
+}
