@@ -35,13 +35,16 @@ pub struct EntryError {
     pub analytic: f64,
     /// Finite-difference value there.
     pub finite_difference: f64,
-    /// `|analytic − fd| / max(1, |analytic|, |fd|)`.
+    /// `max(0, |analytic − fd| − noise) / max(1, |analytic|, |fd|)`, where
+    /// `noise = 10 ε (|v₊| + |v₋|) / 2h` is the rounding error of differencing
+    /// the values `v₊`, `v₋`.
     pub error: f64,
 }
 
 impl EntryError {
-    fn consider(&mut self, row: usize, col: usize, analytic: f64, fd: f64) {
-        let error = (analytic - fd).abs() / 1f64.max(analytic.abs()).max(fd.abs());
+    fn consider(&mut self, row: usize, col: usize, analytic: f64, fd: f64, noise: f64) {
+        let excess = ((analytic - fd).abs() - noise).max(0.0);
+        let error = excess / 1f64.max(analytic.abs()).max(fd.abs());
         if error > self.error || error.is_nan() {
             *self = EntryError { row, col, analytic, finite_difference: fd, error };
         }
@@ -158,12 +161,13 @@ pub fn check_derivatives(
         let lm = lagrangian_gradient(nlp, &xp, options.obj_factor, lambda, &jac_structure)?;
         xp[j] = x[j];
 
-        report.gradient.consider(0, j, grad[j], (fp - fm) / (2.0 * h));
+        let noise = |a: f64, b: f64| 10.0 * f64::EPSILON * (a.abs() + b.abs()) / (2.0 * h);
+        report.gradient.consider(0, j, grad[j], (fp - fm) / (2.0 * h), noise(fp, fm));
         for i in 0..m {
-            report.jacobian.consider(i, j, jac[i * n + j], (gp[i] - gm[i]) / (2.0 * h));
+            report.jacobian.consider(i, j, jac[i * n + j], (gp[i] - gm[i]) / (2.0 * h), noise(gp[i], gm[i]));
         }
         for i in 0..n {
-            report.hessian.consider(i, j, hess[i * n + j], (lp[i] - lm[i]) / (2.0 * h));
+            report.hessian.consider(i, j, hess[i * n + j], (lp[i] - lm[i]) / (2.0 * h), noise(lp[i], lm[i]));
         }
     }
     Ok(report)

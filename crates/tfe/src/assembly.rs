@@ -1,0 +1,233 @@
+//! Evaluation of the NLP, element by element: one kernel per collocation
+//! point, scattered into the global arrays like a finite-element assembly.
+
+use crate::dynamics::Dynamics;
+use crate::grid::Kind;
+use crate::transcription::{controls, local_index, local_state, Transcription};
+use nlp::{EvalError, Nlp};
+
+/// Scratch space for one collocation point.
+struct Local {
+    q: Vec<f64>,
+    v: Vec<f64>,
+    a: Vec<f64>,
+    c: Vec<f64>,
+    id: Vec<f64>,
+}
+
+impl Local {
+    fn new(nd: usize, nc: usize) -> Local {
+        Local { q: vec![0.0; nd], v: vec![0.0; nd], a: vec![0.0; nd], c: vec![0.0; nc], id: vec![0.0; nd] }
+    }
+}
+
+impl<D: Dynamics> Transcription<D> {
+    fn station_slice(&self, z: &[f64], j: usize) -> (Vec<f64>, Vec<f64>) {
+        let g = &self.grid;
+        let q = (0..g.nd).map(|i| z[g.q(j, i, Kind::Value)]).collect();
+        let v = (0..g.nd).map(|i| z[g.q(j, i, Kind::Rate)]).collect();
+        (q, v)
+    }
+}
+
+impl<D: Dynamics> Nlp for Transcription<D> {
+    fn n_vars(&self) -> usize {
+        self.grid.n_vars()
+    }
+
+    fn n_constraints(&self) -> usize {
+        self.g_lower.len()
+    }
+
+    fn variable_bounds(&self, lower: &mut [f64], upper: &mut [f64]) {
+        lower.copy_from_slice(&self.x_lower);
+        upper.copy_from_slice(&self.x_upper);
+    }
+
+    fn constraint_bounds(&self, lower: &mut [f64], upper: &mut [f64]) {
+        lower.copy_from_slice(&self.g_lower);
+        upper.copy_from_slice(&self.g_upper);
+    }
+
+    fn initial_point(&self, x: &mut [f64]) {
+        x.copy_from_slice(&self.initial);
+    }
+
+    fn objective(&self, z: &[f64]) -> Result<f64, EvalError> {
+        let f = self.combined_cost.half_quadratic(z);
+        EvalError::check_finite("objective", &[f])?;
+        Ok(f)
+    }
+
+    fn gradient(&self, z: &[f64], grad: &mut [f64]) -> Result<(), EvalError> {
+        grad.fill(0.0);
+        self.combined_cost.add_product(1.0, z, grad);
+        EvalError::check_finite("objective gradient", grad)
+    }
+
+    fn constraints(&self, z: &[f64], out: &mut [f64]) -> Result<(), EvalError> {
+        let g = &self.grid;
+        let nd = g.nd;
+        let mut l = Local::new(nd, g.nc);
+        for (j, pts) in self.points.iter().enumerate() {
+            for (gp, p) in pts.iter().enumerate() {
+                local_state(g, z, j, &p.weights, &mut l.q, &mut l.v, &mut l.a);
+                controls(g, z, p.control_interval, p.control_s, &mut l.c);
+                self.dynamics.inverse_dynamics(&l.q, &l.v, &l.a, &mut l.id)?;
+                let row0 = (2 * j + gp) * nd;
+                for i in 0..nd {
+                    let act: f64 = self.control_cols[i].iter().map(|&c| self.dynamics.actuation(i, c) * l.c[c]).sum();
+                    out[row0 + i] = l.id[i] - act;
+                }
+            }
+        }
+        let mut row = self.n_equilibrium_rows();
+        for r in &self.linear_rows {
+            out[row] = r.terms.iter().map(|&(k, w)| w * z[k]).sum();
+            row += 1;
+        }
+        for &(ci, j) in &self.station_rows {
+            let f = &self.station_constraints[ci].function;
+            let n = f.n_outputs();
+            let (q, v) = self.station_slice(z, j);
+            f.eval(&q, &v, &mut out[row..row + n])?;
+            row += n;
+        }
+        EvalError::check_finite("constraints", out)
+    }
+
+    fn jacobian_structure(&self) -> Vec<(usize, usize)> {
+        self.jac_structure.clone()
+    }
+
+    fn jacobian_values(&self, z: &[f64], values: &mut [f64]) -> Result<(), EvalError> {
+        let g = &self.grid;
+        let nd = g.nd;
+        let nx = 3 * nd;
+        let mut l = Local::new(nd, g.nc);
+        let mut jl = vec![0.0; nd * nx];
+        let mut pos = 0;
+        for (j, pts) in self.points.iter().enumerate() {
+            for p in pts {
+                local_state(g, z, j, &p.weights, &mut l.q, &mut l.v, &mut l.a);
+                self.dynamics.jacobian(&l.q, &l.v, &l.a, &mut jl)?;
+                let w = &p.weights;
+                for i in 0..nd {
+                    let row = &jl[i * nx..(i + 1) * nx];
+                    for m in 0..nd {
+                        let (dq, dv, da) = (row[m], row[nd + m], row[2 * nd + m]);
+                        for s in 0..4 {
+                            values[pos] = dq * w.q[s] + dv * w.v[s] + da * w.a[s];
+                            pos += 1;
+                        }
+                    }
+                    for &c in &self.control_cols[i] {
+                        let e = self.dynamics.actuation(i, c);
+                        values[pos] = -e * (1.0 - p.control_s);
+                        values[pos + 1] = -e * p.control_s;
+                        pos += 2;
+                    }
+                }
+            }
+        }
+        for r in &self.linear_rows {
+            for &(_, w) in &r.terms {
+                values[pos] = w;
+                pos += 1;
+            }
+        }
+        let n2 = 2 * nd;
+        for &(ci, j) in &self.station_rows {
+            let f = &self.station_constraints[ci].function;
+            let n = f.n_outputs();
+            let (q, v) = self.station_slice(z, j);
+            let mut jac = vec![0.0; n * n2];
+            f.jacobian(&q, &v, &mut jac)?;
+            // Station unknowns are interleaved (q1, q̇1, q2, …); the function's columns are (q…, v…).
+            for k in 0..n {
+                for loc in 0..n2 {
+                    let (m, rate) = (loc / 2, loc % 2 == 1);
+                    values[pos] = jac[k * n2 + if rate { nd + m } else { m }];
+                    pos += 1;
+                }
+            }
+        }
+        debug_assert_eq!(pos, values.len());
+        EvalError::check_finite("constraint Jacobian", values)
+    }
+
+    fn hessian_structure(&self) -> Vec<(usize, usize)> {
+        self.hess_structure.clone()
+    }
+
+    fn hessian_values(&self, z: &[f64], obj_factor: f64, lambda: &[f64], values: &mut [f64]) -> Result<(), EvalError> {
+        let g = &self.grid;
+        let nd = g.nd;
+        let nx = 3 * nd;
+        let nl = 4 * nd;
+        values.fill(0.0);
+        let mut l = Local::new(nd, g.nc);
+        let mut hx = vec![0.0; nx * nx];
+        for (j, pts) in self.points.iter().enumerate() {
+            let slots = &self.hess_slots[j];
+            for (gp, p) in pts.iter().enumerate() {
+                let row0 = (2 * j + gp) * nd;
+                let lam = &lambda[row0..row0 + nd];
+                if lam.iter().all(|x| *x == 0.0) {
+                    continue;
+                }
+                local_state(g, z, j, &p.weights, &mut l.q, &mut l.v, &mut l.a);
+                self.dynamics.hessian(&l.q, &l.v, &l.a, lam, &mut hx)?;
+                let w = &p.weights;
+                let wx = [&w.q, &w.v, &w.a];
+                for m in 0..nd {
+                    for s in 0..4 {
+                        let r = local_index(nd, m, s);
+                        for pp in 0..nd {
+                            for t in 0..4 {
+                                let c = local_index(nd, pp, t);
+                                if c > r {
+                                    continue;
+                                }
+                                let mut sum = 0.0;
+                                for (x, wxs) in wx.iter().enumerate() {
+                                    for (y, wyt) in wx.iter().enumerate() {
+                                        sum += wxs[s] * wyt[t] * hx[(x * nd + m) * nx + y * nd + pp];
+                                    }
+                                }
+                                values[slots[r * nl + c]] += sum;
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        let n2 = 2 * nd;
+        let mut row = self.n_equilibrium_rows() + self.linear_rows.len();
+        for &(ci, j) in &self.station_rows {
+            let f = &self.station_constraints[ci].function;
+            let n = f.n_outputs();
+            let lam = &lambda[row..row + n];
+            row += n;
+            let (q, v) = self.station_slice(z, j);
+            let mut h = vec![0.0; n2 * n2];
+            f.hessian(&q, &v, lam, &mut h)?;
+            // The station's block inside an interval block: interval j (offset 0) or, at the end, interval j − 1 (offset 2N_d).
+            let (interval, offset) = if j < g.nt { (j, 0) } else { (j - 1, n2) };
+            let slots = &self.hess_slots[interval];
+            let fcol = |loc: usize| if loc % 2 == 1 { nd + loc / 2 } else { loc / 2 };
+            for r in 0..n2 {
+                for c in 0..=r {
+                    values[slots[(offset + r) * nl + offset + c]] += h[fcol(r) * n2 + fcol(c)];
+                }
+            }
+        }
+        if obj_factor != 0.0 {
+            for &(slot, v) in &self.hess_cost {
+                values[slot] += obj_factor * v;
+            }
+        }
+        EvalError::check_finite("Hessian of the Lagrangian", values)
+    }
+}
+
