@@ -1,0 +1,178 @@
+//! The optcon bench: solves every model and criterion with the chosen
+//! backends and prints, per model and backend, one line per solve, the
+//! thesis' table of cost terms and the colinearity table of the movements.
+//!
+//! `cargo run --release -p bench -- --backend ipopt [--model NAME]...
+//! [--criterion cc|ct|qj|qa|qv|all] [--nt N] [--nk N] [--json FILE]`
+
+use anyhow::{bail, Context, Result};
+use clap::Parser;
+use optcon::tables::{colinearity, colinearity_table, cost_table, solve_header, solve_line, Colinearity};
+use optcon::{parse_backends, solve_case, Backend, Case, GridOverride, Run};
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+use tfe::Criterion;
+
+#[derive(Parser, Debug)]
+#[command(name = "bench", about = "Solve every model and criterion with the chosen backends and print the thesis' tables")]
+struct Args {
+    /// Backends: ipopt, nlopt, sqp, a comma-separated list, or all.
+    #[arg(long, default_value = "ipopt")]
+    backend: String,
+    /// Model name in models/ (or a path); repeat for several. Default: every model.
+    #[arg(long = "model")]
+    models: Vec<String>,
+    /// Criterion: cc, ct, qj, qa, qv, or all (the model's own list).
+    #[arg(long, default_value = "all")]
+    criterion: String,
+    /// Number of state intervals N_t (default: the model file's).
+    #[arg(long)]
+    nt: Option<usize>,
+    /// Number of control stations N_k (default: the model file's).
+    #[arg(long)]
+    nk: Option<usize>,
+    /// Starts of the deterministic multi-start (the best converged one is kept).
+    #[arg(long, default_value_t = 1)]
+    starts: usize,
+    /// Skip the model files' variants.
+    #[arg(long)]
+    no_variants: bool,
+    /// Convergence tolerance (the backend's default if absent).
+    #[arg(long)]
+    tol: Option<f64>,
+    /// Write every run and table as JSON.
+    #[arg(long)]
+    json: Option<PathBuf>,
+}
+
+#[derive(Serialize)]
+struct BackendInfo {
+    available: bool,
+    detail: String,
+}
+
+#[derive(Serialize)]
+struct Output {
+    runs: Vec<Run>,
+    colinearity: Vec<Colinearity>,
+    backends: BTreeMap<String, BackendInfo>,
+}
+
+fn model_paths(names: &[String]) -> Result<Vec<PathBuf>> {
+    if !names.is_empty() {
+        return Ok(names.iter().map(|n| optcon::resolve_model(n)).collect());
+    }
+    let dir = optcon::models_dir();
+    let mut paths: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .with_context(|| format!("reading {}", dir.display()))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    paths.sort();
+    Ok(paths)
+}
+
+fn main() -> Result<()> {
+    let args = Args::parse();
+    let backends = parse_backends(&args.backend).map_err(anyhow::Error::msg)?;
+    let only: Option<Criterion> = match args.criterion.as_str() {
+        "all" => None,
+        c => Some(c.parse().map_err(anyhow::Error::msg)?),
+    };
+    if args.starts == 0 {
+        bail!("--starts must be at least 1");
+    }
+    let mut options = nlp::Options { tolerance: args.tol, ..nlp::Options::default() };
+    options.validate()?;
+    options.max_iterations = Some(3000);
+    options.constraint_tolerance = Some(1e-8);
+
+    let mut out = Output { runs: Vec::new(), colinearity: Vec::new(), backends: BTreeMap::new() };
+    let mut usable: Vec<Backend> = Vec::new();
+    for b in &backends {
+        let info = match b.availability() {
+            nlp::Availability::Available { versions } => {
+                usable.push(*b);
+                println!("backend {b}: {versions}");
+                BackendInfo { available: true, detail: versions }
+            }
+            nlp::Availability::Unavailable { reason } => {
+                println!("backend {b}: unavailable: {reason}");
+                BackendInfo { available: false, detail: reason }
+            }
+        };
+        out.backends.insert(b.to_string(), info);
+    }
+    if usable.is_empty() {
+        bail!("none of the requested backends can run here");
+    }
+
+    let grid = GridOverride { nt: args.nt, nk: args.nk };
+    let models = model_paths(&args.models)?
+        .iter()
+        .map(|p| mechanics::load(p))
+        .collect::<Result<Vec<_>, _>>()?;
+    let (mut solved, mut total) = (0, 0);
+    for model in &models {
+        let mut problems: Vec<Option<&mechanics::file::Variant>> = vec![None];
+        if !args.no_variants {
+            problems.extend(model.problem.variants.iter().map(Some));
+        }
+        for &backend in &usable {
+            println!("\n== {} ({}) with {backend}", model.name, model.title);
+            println!("{}", solve_header());
+            for variant in &problems {
+                let criteria = variant.and_then(|v| v.criteria.clone()).unwrap_or_else(|| model.problem.criteria.clone());
+                let mut runs: Vec<Run> = Vec::new();
+                for name in criteria {
+                    let criterion: Criterion = name.parse().map_err(anyhow::Error::msg)?;
+                    if only.is_some_and(|c| c != criterion) {
+                        continue;
+                    }
+                    let case = Case {
+                        model,
+                        variant: *variant,
+                        criterion,
+                        backend,
+                        grid,
+                        starts: args.starts,
+                        options: options.clone(),
+                        progress: false,
+                    };
+                    let s = solve_case(&case).with_context(|| format!("{} / {name} / {backend}", model.name))?;
+                    println!("{}", solve_line(&s.run));
+                    if !s.run.succeeded() && !s.run.status_message.is_empty() {
+                        println!("    {}", s.run.status_message);
+                    }
+                    if s.run.distinct_optima > 1 {
+                        println!("    {} distinct local optima among {} starts; the best is kept", s.run.distinct_optima, s.run.starts);
+                    }
+                    total += 1;
+                    solved += usize::from(s.run.succeeded());
+                    runs.push(s.run);
+                }
+                if variant.is_none() && runs.len() > 1 {
+                    let refs: Vec<&Run> = runs.iter().collect();
+                    println!("\ncost terms of each solution (* = smallest in its column)");
+                    print!("{}", cost_table(&refs));
+                    let ok: Vec<&Run> = runs.iter().filter(|r| r.succeeded()).collect();
+                    if let Some(c) = colinearity(&ok) {
+                        println!("\ncolinearity gamma_ij of the state vectors Q (thesis Eq. 3.4)");
+                        print!("{}", colinearity_table(&c));
+                        out.colinearity.push(c);
+                    }
+                    println!();
+                }
+                out.runs.extend(runs);
+            }
+        }
+    }
+    println!("\n{solved} of {total} solves converged");
+    if let Some(path) = &args.json {
+        let bytes = serde_json::to_vec_pretty(&out)?;
+        optcon::export::write_atomic(path, &bytes).with_context(|| format!("writing {}", path.display()))?;
+        println!("wrote {}", path.display());
+    }
+    Ok(())
+}

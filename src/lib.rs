@@ -1,0 +1,80 @@
+//! optcon: trajectory optimisation of human movement by temporal finite
+//! elements.
+//!
+//! A model file (`models/*.toml`) describes a planar chain, its actuators and
+//! a movement task: a known start, a target at time T, restrictions. optcon
+//! finds the controls `c(t)` and the motion `q(t)` that minimise a criterion
+//!
+//! ```text
+//! Π = α_cc ½∫Σc² + α_ct ½∫Σċ² + α_qj ½∫Σq⃛² + α_qa ½∫Σq̈² + α_qv ½∫Σq̇²
+//! ```
+//!
+//! subject to the equations of motion `M(q) q̈ + f(q, q̇) − p = E_c c`,
+//! transcribed by temporal finite elements ([`tfe`]) into one sparse NLP and
+//! solved by an interchangeable backend ([`Backend`]).
+//!
+//! ```no_run
+//! use optcon::{solve_case, Backend, Case, GridOverride};
+//! let model = mechanics::load("models/arm_sagittal.toml".as_ref()).unwrap();
+//! let case = Case {
+//!     model: &model,
+//!     variant: None,
+//!     criterion: tfe::Criterion::Cc,
+//!     backend: Backend::Ipopt,
+//!     grid: GridOverride::default(),
+//!     starts: 1,
+//!     options: nlp::Options::default(),
+//!     progress: false,
+//! };
+//! let solved = solve_case(&case).unwrap();
+//! println!("{}: Π_cc = {}", solved.run.status, solved.run.costs.cc);
+//! ```
+#![warn(missing_docs)]
+
+pub mod backends;
+pub mod export;
+pub mod model;
+pub mod run;
+pub mod tables;
+
+pub use backends::{parse_backends, Backend};
+pub use model::{transcribe, GridOverride, ModelDynamics};
+pub use run::{solve_case, Case, Run, Solved};
+
+/// Anything that stops a case from running (a non-converged solve is not an
+/// error: it is a [`Run`] with its status).
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// The model file.
+    #[error(transparent)]
+    Model(#[from] mechanics::ModelError),
+    /// The problem as posed.
+    #[error(transparent)]
+    Problem(#[from] tfe::ProblemError),
+    /// The backend could not run.
+    #[error(transparent)]
+    Solve(#[from] nlp::SolveError),
+    /// Writing results.
+    #[error("{0}")]
+    Io(#[from] std::io::Error),
+}
+
+/// The native library versions seen by pkg-config when this binary was built.
+pub fn build_versions() -> String {
+    format!("ipopt {}", env!("OPTCON_BUILD_IPOPT_VERSION"))
+}
+
+/// Where the shipped models live.
+pub fn models_dir() -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("models")
+}
+
+/// A model by name (`arm_sagittal`) in [`models_dir`], or by path.
+pub fn resolve_model(name: &str) -> std::path::PathBuf {
+    let p = std::path::Path::new(name);
+    if p.extension().is_some_and(|e| e == "toml") || p.exists() {
+        p.to_path_buf()
+    } else {
+        models_dir().join(format!("{name}.toml"))
+    }
+}

@@ -1,0 +1,265 @@
+//! Solving one case (model × variant × criterion × backend) and collecting
+//! everything reports and scripts read.
+
+use crate::backends::Backend;
+use crate::model::{transcribe, GridOverride, ModelDynamics};
+use crate::Error;
+use mechanics::file::Variant;
+use mechanics::ModelFile;
+use nlp::{Nlp, Options, Solution, StatusKind};
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::time::Instant;
+use tfe::{Criterion, Kind, Transcription};
+
+/// One case to solve.
+#[derive(Debug, Clone)]
+pub struct Case<'a> {
+    /// The model file.
+    pub model: &'a ModelFile,
+    /// A variant of its problem, if any.
+    pub variant: Option<&'a Variant>,
+    /// The criterion (weight from the file).
+    pub criterion: Criterion,
+    /// The backend.
+    pub backend: Backend,
+    /// Grid overrides.
+    pub grid: GridOverride,
+    /// Number of starts of the deterministic multi-start (1: the interpolated guess only).
+    pub starts: usize,
+    /// Solver settings.
+    pub options: Options,
+    /// Print every iteration on standard error.
+    pub progress: bool,
+}
+
+/// The five cost terms of a solution.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Costs {
+    /// Π_cc.
+    pub cc: f64,
+    /// Π_ct.
+    pub ct: f64,
+    /// Π_qj.
+    pub qj: f64,
+    /// Π_qa.
+    pub qa: f64,
+    /// Π_qv.
+    pub qv: f64,
+}
+
+impl Costs {
+    /// From `[Π_cc, Π_ct, Π_qj, Π_qa, Π_qv]`.
+    pub fn from_array(a: [f64; 5]) -> Costs {
+        Costs { cc: a[0], ct: a[1], qj: a[2], qa: a[3], qv: a[4] }
+    }
+    /// As `[Π_cc, Π_ct, Π_qj, Π_qa, Π_qv]`.
+    pub fn to_array(self) -> [f64; 5] {
+        [self.cc, self.ct, self.qj, self.qa, self.qv]
+    }
+}
+
+/// One solve as the bench's `--json` reports it. Field names are an
+/// interface: add, never rename.
+#[derive(Debug, Clone, Serialize)]
+#[allow(non_snake_case)]
+pub struct Run {
+    /// Model name.
+    pub model: String,
+    /// Variant name, absent for the base problem.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub variant: Option<String>,
+    /// Criterion (`"cc"`, …).
+    pub criterion: String,
+    /// Backend (`"ipopt"`, …).
+    pub backend: String,
+    /// Duration (s).
+    pub T: f64,
+    /// N_t.
+    pub nt: usize,
+    /// N_k.
+    pub nk: usize,
+    /// Number of NLP variables.
+    pub n_vars: usize,
+    /// Number of NLP constraint rows.
+    pub n_constraints: usize,
+    /// Shared status (`"solved"`, `"infeasible"`, …).
+    pub status: String,
+    /// The backend's own status name.
+    pub raw_status: String,
+    /// The backend's own status code.
+    pub raw_code: i32,
+    /// Detail on the status (a failed callback's message), if any.
+    #[serde(skip_serializing_if = "String::is_empty")]
+    pub status_message: String,
+    /// Iterations of the kept solve.
+    pub iterations: usize,
+    /// Wall time of all solves of this case (s).
+    pub wall_s: f64,
+    /// Time inside our callbacks (s), all solves.
+    pub callback_s: f64,
+    /// Time to transcribe the problem (s).
+    pub build_s: f64,
+    /// Objective (weighted criterion).
+    pub objective: f64,
+    /// Largest bound or constraint violation.
+    pub max_violation: f64,
+    /// The five cost terms, unweighted.
+    pub costs: Costs,
+    /// ‖c‖_T = sqrt(2 Π_cc / T).
+    pub force_norm: f64,
+    /// The model's named scalar results.
+    pub outputs: BTreeMap<String, f64>,
+    /// Starts tried.
+    pub starts: usize,
+    /// Distinct local optima found among the converged starts (objective differing by > 1e-6 relative).
+    pub distinct_optima: usize,
+    /// States, thesis ordering: per station (q1, q̇1, q2, q̇2, …).
+    pub Q: Vec<f64>,
+    /// Controls: per control station (c1, …, c_Nc).
+    pub C: Vec<f64>,
+}
+
+/// A solved case: the record, the problem and the backend's solution.
+pub struct Solved {
+    /// The record.
+    pub run: Run,
+    /// The transcribed problem (for evaluating the solution anywhere in time).
+    pub problem: Transcription<ModelDynamics>,
+    /// The backend's solution.
+    pub solution: Solution,
+}
+
+/// A deterministic perturbation of the interpolated guess for start `k >= 1`:
+/// a half-sine bump of up to 0.5 rad (or m) on every coordinate, with the
+/// matching rates, clipped into the bounds.
+fn perturbed_start(p: &Transcription<ModelDynamics>, k: usize) -> Vec<f64> {
+    let g = *p.grid();
+    let mut z = p.interpolated_guess();
+    let mut seed = 0x9E37_79B9_7F4A_7C15u64.wrapping_mul(k as u64 + 1);
+    let mut next = || {
+        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+    };
+    let amp: Vec<f64> = (0..g.nd).map(|_| 0.5 * next()).collect();
+    let w = std::f64::consts::PI / g.duration;
+    for j in 0..=g.nt {
+        let t = g.station_time(j);
+        for (i, a) in amp.iter().enumerate() {
+            z[g.q(j, i, Kind::Value)] += a * (w * t).sin();
+            z[g.q(j, i, Kind::Rate)] += a * w * (w * t).cos();
+        }
+    }
+    let (lo, up) = p.variable_bounds();
+    for (i, x) in z.iter_mut().enumerate() {
+        *x = x.clamp(lo[i], up[i]);
+    }
+    z
+}
+
+/// Transcribes and solves one case.
+pub fn solve_case(case: &Case) -> Result<Solved, Error> {
+    let spec = match case.variant {
+        Some(v) => case.model.problem.with_variant(v),
+        None => case.model.problem.clone(),
+    };
+    let solver = case.backend.solver().map_err(|reason| nlp::SolveError::Unavailable {
+        backend: case.backend.to_string(),
+        reason,
+    })?;
+    let built = Instant::now();
+    let mut problem = transcribe(case.model, &spec, case.criterion, case.grid)?;
+    let build_s = built.elapsed().as_secs_f64();
+    let base = problem.initial().to_vec();
+
+    let starts = case.starts.max(1);
+    let mut best: Option<Solution> = None;
+    let mut first: Option<Solution> = None;
+    let (mut wall, mut callbacks) = (0.0, 0.0);
+    let mut optima: Vec<f64> = Vec::new();
+    for k in 0..starts {
+        let z0 = if k == 0 { base.clone() } else { perturbed_start(&problem, k) };
+        problem.set_initial_point(&z0)?;
+        let s = if case.progress {
+            let mut print = |it: &nlp::IterInfo| {
+                if it.iteration % 20 == 0 {
+                    eprintln!("{:>5} {:>14} {:>10} {:>10} {:>10}", "iter", "objective", "inf_pr", "inf_du", "step");
+                }
+                eprintln!(
+                    "{:>5} {:>14.7e} {:>10.2e} {:>10.2e} {:>10.2e}{}",
+                    it.iteration,
+                    it.objective,
+                    it.infeasibility,
+                    it.dual_infeasibility,
+                    it.step,
+                    if it.restoration { " r" } else { "" }
+                );
+                std::ops::ControlFlow::Continue(())
+            };
+            solver.solve_observed(&problem, &case.options, &mut print)?
+        } else {
+            solver.solve(&problem, &case.options)?
+        };
+        wall += s.wall_time;
+        callbacks += s.callback_time;
+        if s.status.kind.is_success() {
+            if !optima.iter().any(|f| (f - s.objective).abs() <= 1e-6 * f.abs().max(1e-12)) {
+                optima.push(s.objective);
+            }
+            if best.as_ref().is_none_or(|b| s.objective < b.objective) {
+                best = Some(s.clone());
+            }
+        }
+        if first.is_none() {
+            first = Some(s);
+        }
+    }
+    problem.set_initial_point(&base)?;
+    let solution = best.or(first).expect("at least one start ran");
+    let g = *problem.grid();
+    let costs = problem.cost_terms(&solution.x);
+    let run = Run {
+        model: case.model.name.clone(),
+        variant: case.variant.map(|v| v.name.clone()),
+        criterion: case.criterion.to_string(),
+        backend: case.backend.to_string(),
+        T: g.duration,
+        nt: g.nt,
+        nk: g.nk,
+        n_vars: problem.n_vars(),
+        n_constraints: problem.n_constraints(),
+        status: solution.status.kind.as_str().to_string(),
+        raw_status: solution.status.raw_name.clone(),
+        raw_code: solution.status.raw_code,
+        status_message: solution.status.message.clone(),
+        iterations: solution.iterations,
+        wall_s: wall,
+        callback_s: callbacks,
+        build_s,
+        objective: solution.objective,
+        max_violation: solution.max_violation,
+        costs: Costs::from_array(costs),
+        force_norm: tfe::outputs::force_norm(costs[0], g.duration),
+        outputs: BTreeMap::new(),
+        starts,
+        distinct_optima: optima.len(),
+        Q: solution.x[..g.n_q()].to_vec(),
+        C: solution.x[g.n_q()..].to_vec(),
+    };
+    Ok(Solved { run, problem, solution })
+}
+
+impl Run {
+    /// Whether the status is a success.
+    pub fn succeeded(&self) -> bool {
+        matches!(self.status.as_str(), "solved" | "acceptable")
+    }
+}
+
+/// The kind of a run's status.
+pub fn status_kind(run: &Run) -> Option<StatusKind> {
+    use StatusKind::*;
+    [Solved, Acceptable, Infeasible, IterationLimit, TimeLimit, Diverging, Numerical, EvaluationError, UserStop, Other]
+        .into_iter()
+        .find(|k| k.as_str() == run.status)
+}
