@@ -49,7 +49,9 @@ fn hs071_reaches_the_known_optimum() {
         "z_upper = {:?}",
         s.z_upper
     );
-    assert!(s.max_violation < 1e-7, "max violation {}", s.max_violation);
+    // Ipopt relaxes bounds by bound_relax_factor = 1e-8 (relative, here of
+    // g1 >= 25) and we keep its certified point (honor_original_bounds = no).
+    assert!(s.max_violation < 1e-6, "max violation {}", s.max_violation);
     assert!(
         (5..50).contains(&s.iterations),
         "{} iterations",
