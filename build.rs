@@ -25,7 +25,11 @@ fn main() {
     let mut missing = Vec::new();
     for lib in NATIVE {
         let enabled = std::env::var_os(lib.feature).is_some();
-        match pkg_config::Config::new().cargo_metadata(false).env_metadata(false).probe(lib.pkg) {
+        match pkg_config::Config::new()
+            .cargo_metadata(false)
+            .env_metadata(false)
+            .probe(lib.pkg)
+        {
             Ok(found) => println!("cargo:rustc-env={}={}", lib.env, found.version),
             Err(e) => {
                 println!("cargo:rustc-env={}=not found", lib.env);
@@ -33,7 +37,10 @@ fn main() {
                 let overridden = lib.pkg == "ipopt" && std::env::var_os("IPOPT_DIR").is_some();
                 if enabled && !overridden {
                     let first = e.to_string().lines().next().unwrap_or_default().to_string();
-                    missing.push(format!("  {} (pkg-config {}): {first}", lib.debian, lib.pkg));
+                    missing.push(format!(
+                        "  {} (pkg-config {}): {first}",
+                        lib.debian, lib.pkg
+                    ));
                 }
             }
         }

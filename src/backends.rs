@@ -34,7 +34,9 @@ impl Backend {
             #[cfg(feature = "ipopt")]
             Backend::Ipopt => Ok(Box::new(ipopt::Ipopt)),
             #[cfg(not(feature = "ipopt"))]
-            Backend::Ipopt => Err("built without the `ipopt` feature (needs Debian's coinor-libipopt-dev)".into()),
+            Backend::Ipopt => {
+                Err("built without the `ipopt` feature (needs Debian's coinor-libipopt-dev)".into())
+            }
             Backend::Slsqp => Err("the NLopt SLSQP backend is not part of this version yet".into()),
             Backend::Sqp => Err("the pure-Rust SQP backend is not part of this version yet".into()),
         }
@@ -62,7 +64,9 @@ impl FromStr for Backend {
             "ipopt" => Ok(Backend::Ipopt),
             "nlopt" | "slsqp" => Ok(Backend::Slsqp),
             "sqp" => Ok(Backend::Sqp),
-            _ => Err(format!("unknown backend \"{s}\" (expected ipopt, nlopt or sqp)")),
+            _ => Err(format!(
+                "unknown backend \"{s}\" (expected ipopt, nlopt or sqp)"
+            )),
         }
     }
 }

@@ -11,7 +11,10 @@ use tfe::{Kind, Transcription};
 
 /// Writes `bytes` to `path` through a temporary file and a rename.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
     std::fs::create_dir_all(dir)?;
     let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("out");
     let tmp = dir.join(format!(".{name}.tmp{}", std::process::id()));
@@ -67,7 +70,8 @@ pub fn trajectory(model: &ModelFile, p: &Transcription<ModelDynamics>, z: &[f64]
         let time = g.station_time(j);
         t.time.push(time);
         t.q.push((0..g.nd).map(|i| z[g.q(j, i, Kind::Value)]).collect());
-        t.qdot.push((0..g.nd).map(|i| z[g.q(j, i, Kind::Rate)]).collect());
+        t.qdot
+            .push((0..g.nd).map(|i| z[g.q(j, i, Kind::Rate)]).collect());
         let eps = 1e-9 * h;
         let acc = match j {
             0 => p.state_at(z, time + eps).2,
@@ -111,20 +115,22 @@ pub fn write_solution(dir: &Path, file: &SolutionFile) -> std::io::Result<Vec<Pa
     let json_path = dir.join("solution.json");
     write_atomic(&json_path, &json)?;
 
-    let mut states = String::from("time_s");
+    let mut states = String::from("time [s]");
     for c in &tr.coordinates {
-        states += &format!(",{c}_q,{c}_qdot,{c}_qddot");
+        states += &format!(",{c} q [rad],{c} qdot [rad/s],{c} qddot [rad/s^2]");
     }
     states.push('\n');
     for j in 0..tr.time.len() {
-        let row = std::iter::once(tr.time[j]).chain((0..tr.coordinates.len()).flat_map(|i| [tr.q[j][i], tr.qdot[j][i], tr.qddot[j][i]]));
+        let row = std::iter::once(tr.time[j]).chain(
+            (0..tr.coordinates.len()).flat_map(|i| [tr.q[j][i], tr.qdot[j][i], tr.qddot[j][i]]),
+        );
         states += &csv_line(row);
         states.push('\n');
     }
     let states_path = dir.join("states.csv");
     write_atomic(&states_path, states.as_bytes())?;
 
-    let mut controls = String::from("time_s");
+    let mut controls = String::from("time [s]");
     for (c, u) in tr.controls.iter().zip(&tr.control_units) {
         controls += &format!(",{c} [{u}]");
     }

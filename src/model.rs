@@ -18,7 +18,8 @@ pub struct ModelDynamics {
 }
 
 fn finite(what: &str, values: &[f64], q: &[f64], v: &[f64]) -> Result<(), EvalError> {
-    EvalError::check_finite(what, values).map_err(|e| EvalError(format!("{e} (at q = {q:?}, v = {v:?})")))
+    EvalError::check_finite(what, values)
+        .map_err(|e| EvalError(format!("{e} (at q = {q:?}, v = {v:?})")))
 }
 
 impl tfe::Dynamics for ModelDynamics {
@@ -31,7 +32,13 @@ impl tfe::Dynamics for ModelDynamics {
     fn actuation(&self, dof: usize, control: usize) -> f64 {
         self.actuation.entry(dof, control)
     }
-    fn inverse_dynamics(&self, q: &[f64], v: &[f64], a: &[f64], out: &mut [f64]) -> Result<(), EvalError> {
+    fn inverse_dynamics(
+        &self,
+        q: &[f64],
+        v: &[f64],
+        a: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), EvalError> {
         self.chain.inverse_dynamics(q, v, a, out);
         finite("inverse dynamics", out, q, v)
     }
@@ -39,7 +46,14 @@ impl tfe::Dynamics for ModelDynamics {
         self.chain.inverse_dynamics_jacobian(q, v, a, out);
         finite("inverse-dynamics Jacobian", out, q, v)
     }
-    fn hessian(&self, q: &[f64], v: &[f64], a: &[f64], lambda: &[f64], out: &mut [f64]) -> Result<(), EvalError> {
+    fn hessian(
+        &self,
+        q: &[f64],
+        v: &[f64],
+        a: &[f64],
+        lambda: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), EvalError> {
         self.chain.inverse_dynamics_hessian(q, v, a, lambda, out);
         finite("inverse-dynamics Hessian", out, q, v)
     }
@@ -74,7 +88,10 @@ pub fn transcribe_weighted(
 ) -> Result<Transcription<ModelDynamics>, Error> {
     let nt = grid.nt.unwrap_or(spec.nt);
     let nk = grid.nk.unwrap_or(spec.nk);
-    let dynamics = ModelDynamics { chain: model.chain.clone(), actuation: model.actuation.clone() };
+    let dynamics = ModelDynamics {
+        chain: model.chain.clone(),
+        actuation: model.actuation.clone(),
+    };
     let mut b = ProblemBuilder::new(dynamics, spec.duration, nt, nk)?;
     for &(c, w) in weights {
         b.weight(c, w);
@@ -96,7 +113,12 @@ pub fn transcribe_weighted(
         b.zero_acceleration(false).zero_acceleration(true);
     }
     for r in &spec.restrictions {
-        b.restriction(Restriction { name: r.name.clone(), terms: r.terms.clone(), lower: r.lower, upper: r.upper })?;
+        b.restriction(Restriction {
+            name: r.name.clone(),
+            terms: r.terms.clone(),
+            lower: r.lower,
+            upper: r.upper,
+        })?;
     }
     if spec.control_bounds {
         b.control_bounds(&model.actuation.lower, &model.actuation.upper)?;

@@ -51,7 +51,13 @@ pub struct Costs {
 impl Costs {
     /// From `[Π_cc, Π_ct, Π_qj, Π_qa, Π_qv]`.
     pub fn from_array(a: [f64; 5]) -> Costs {
-        Costs { cc: a[0], ct: a[1], qj: a[2], qa: a[3], qv: a[4] }
+        Costs {
+            cc: a[0],
+            ct: a[1],
+            qj: a[2],
+            qa: a[3],
+            qv: a[4],
+        }
     }
     /// As `[Π_cc, Π_ct, Π_qj, Π_qa, Π_qv]`.
     pub fn to_array(self) -> [f64; 5] {
@@ -138,7 +144,9 @@ fn perturbed_start(p: &Transcription<ModelDynamics>, k: usize) -> Vec<f64> {
     let mut z = p.interpolated_guess();
     let mut seed = 0x9E37_79B9_7F4A_7C15u64.wrapping_mul(k as u64 + 1);
     let mut next = || {
-        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
     };
     let amp: Vec<f64> = (0..g.nd).map(|_| 0.5 * next()).collect();
@@ -163,10 +171,13 @@ pub fn solve_case(case: &Case) -> Result<Solved, Error> {
         Some(v) => case.model.problem.with_variant(v),
         None => case.model.problem.clone(),
     };
-    let solver = case.backend.solver().map_err(|reason| nlp::SolveError::Unavailable {
-        backend: case.backend.to_string(),
-        reason,
-    })?;
+    let solver = case
+        .backend
+        .solver()
+        .map_err(|reason| nlp::SolveError::Unavailable {
+            backend: case.backend.to_string(),
+            reason,
+        })?;
     let built = Instant::now();
     let mut problem = transcribe(case.model, &spec, case.criterion, case.grid)?;
     let build_s = built.elapsed().as_secs_f64();
@@ -178,12 +189,19 @@ pub fn solve_case(case: &Case) -> Result<Solved, Error> {
     let (mut wall, mut callbacks) = (0.0, 0.0);
     let mut optima: Vec<f64> = Vec::new();
     for k in 0..starts {
-        let z0 = if k == 0 { base.clone() } else { perturbed_start(&problem, k) };
+        let z0 = if k == 0 {
+            base.clone()
+        } else {
+            perturbed_start(&problem, k)
+        };
         problem.set_initial_point(&z0)?;
         let s = if case.progress {
             let mut print = |it: &nlp::IterInfo| {
                 if it.iteration % 20 == 0 {
-                    eprintln!("{:>5} {:>14} {:>10} {:>10} {:>10}", "iter", "objective", "inf_pr", "inf_du", "step");
+                    eprintln!(
+                        "{:>5} {:>14} {:>10} {:>10} {:>10}",
+                        "iter", "objective", "inf_pr", "inf_du", "step"
+                    );
                 }
                 eprintln!(
                     "{:>5} {:>14.7e} {:>10.2e} {:>10.2e} {:>10.2e}{}",
@@ -203,7 +221,10 @@ pub fn solve_case(case: &Case) -> Result<Solved, Error> {
         wall += s.wall_time;
         callbacks += s.callback_time;
         if s.status.kind.is_success() {
-            if !optima.iter().any(|f| (f - s.objective).abs() <= 1e-6 * f.abs().max(1e-12)) {
+            if !optima
+                .iter()
+                .any(|f| (f - s.objective).abs() <= 1e-6 * f.abs().max(1e-12))
+            {
                 optima.push(s.objective);
             }
             if best.as_ref().is_none_or(|b| s.objective < b.objective) {
@@ -246,7 +267,11 @@ pub fn solve_case(case: &Case) -> Result<Solved, Error> {
         Q: solution.x[..g.n_q()].to_vec(),
         C: solution.x[g.n_q()..].to_vec(),
     };
-    Ok(Solved { run, problem, solution })
+    Ok(Solved {
+        run,
+        problem,
+        solution,
+    })
 }
 
 impl Run {
@@ -259,7 +284,18 @@ impl Run {
 /// The kind of a run's status.
 pub fn status_kind(run: &Run) -> Option<StatusKind> {
     use StatusKind::*;
-    [Solved, Acceptable, Infeasible, IterationLimit, TimeLimit, Diverging, Numerical, EvaluationError, UserStop, Other]
-        .into_iter()
-        .find(|k| k.as_str() == run.status)
+    [
+        Solved,
+        Acceptable,
+        Infeasible,
+        IterationLimit,
+        TimeLimit,
+        Diverging,
+        Numerical,
+        EvaluationError,
+        UserStop,
+        Other,
+    ]
+    .into_iter()
+    .find(|k| k.as_str() == run.status)
 }

@@ -9,7 +9,18 @@ use std::fmt::Write;
 pub fn solve_header() -> String {
     format!(
         "{:<16} {:<13} {:<4} {:<7} {:<16} {:>5} {:>9} {:>9} {:>13} {:>9} {:>6} {:>6}",
-        "model", "variant", "crit", "backend", "status", "iter", "wall_s", "callb_s", "objective", "max_viol", "n_var", "n_con"
+        "model",
+        "variant",
+        "crit",
+        "backend",
+        "status",
+        "iter",
+        "wall_s",
+        "callb_s",
+        "objective",
+        "max_viol",
+        "n_var",
+        "n_con"
     )
 }
 
@@ -43,12 +54,20 @@ pub fn cost_table(runs: &[&Run]) -> String {
         "minimised", "Pi_cc", "Pi_ct", "Pi_qj", "Pi_qa", "Pi_qv", "||c||_T"
     );
     let ok: Vec<&&Run> = runs.iter().filter(|r| r.succeeded()).collect();
-    let min_of = |k: usize| ok.iter().map(|r| r.costs.to_array()[k]).fold(f64::INFINITY, f64::min);
+    let min_of = |k: usize| {
+        ok.iter()
+            .map(|r| r.costs.to_array()[k])
+            .fold(f64::INFINITY, f64::min)
+    };
     let mins: Vec<f64> = (0..5).map(min_of).collect();
     for r in runs {
         let _ = write!(out, "{:<10}", format!("alpha_{}", r.criterion));
         for (k, v) in r.costs.to_array().iter().enumerate() {
-            let mark = if r.succeeded() && *v == mins[k] { "*" } else { " " };
+            let mark = if r.succeeded() && *v == mins[k] {
+                "*"
+            } else {
+                " "
+            };
             let _ = write!(out, " {:>11.4e}{mark}", v);
         }
         let _ = write!(out, " {:>10.4}", r.force_norm);
@@ -78,7 +97,11 @@ pub fn colinearity(runs: &[&Run]) -> Option<Colinearity> {
     let first = runs.first()?;
     let matrix = runs
         .iter()
-        .map(|a| runs.iter().map(|b| tfe::outputs::colinearity(&a.Q, &b.Q)).collect())
+        .map(|a| {
+            runs.iter()
+                .map(|b| tfe::outputs::colinearity(&a.Q, &b.Q))
+                .collect()
+        })
         .collect();
     Some(Colinearity {
         model: first.model.clone(),

@@ -7,7 +7,9 @@
 
 use anyhow::{bail, Context, Result};
 use clap::Parser;
-use optcon::tables::{colinearity, colinearity_table, cost_table, solve_header, solve_line, Colinearity};
+use optcon::tables::{
+    colinearity, colinearity_table, cost_table, solve_header, solve_line, Colinearity,
+};
 use optcon::{parse_backends, solve_case, Backend, Case, GridOverride, Run};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -15,7 +17,10 @@ use std::path::PathBuf;
 use tfe::Criterion;
 
 #[derive(Parser, Debug)]
-#[command(name = "bench", about = "Solve every model and criterion with the chosen backends and print the thesis' tables")]
+#[command(
+    name = "bench",
+    about = "Solve every model and criterion with the chosen backends and print the thesis' tables"
+)]
 struct Args {
     /// Backends: ipopt, nlopt, sqp, a comma-separated list, or all.
     #[arg(long, default_value = "ipopt")]
@@ -83,23 +88,36 @@ fn main() -> Result<()> {
     if args.starts == 0 {
         bail!("--starts must be at least 1");
     }
-    let mut options = nlp::Options { tolerance: args.tol, ..nlp::Options::default() };
+    let mut options = nlp::Options {
+        tolerance: args.tol,
+        ..nlp::Options::default()
+    };
     options.validate()?;
     options.max_iterations = Some(3000);
     options.constraint_tolerance = Some(1e-8);
 
-    let mut out = Output { runs: Vec::new(), colinearity: Vec::new(), backends: BTreeMap::new() };
+    let mut out = Output {
+        runs: Vec::new(),
+        colinearity: Vec::new(),
+        backends: BTreeMap::new(),
+    };
     let mut usable: Vec<Backend> = Vec::new();
     for b in &backends {
         let info = match b.availability() {
             nlp::Availability::Available { versions } => {
                 usable.push(*b);
                 println!("backend {b}: {versions}");
-                BackendInfo { available: true, detail: versions }
+                BackendInfo {
+                    available: true,
+                    detail: versions,
+                }
             }
             nlp::Availability::Unavailable { reason } => {
                 println!("backend {b}: unavailable: {reason}");
-                BackendInfo { available: false, detail: reason }
+                BackendInfo {
+                    available: false,
+                    detail: reason,
+                }
             }
         };
         out.backends.insert(b.to_string(), info);
@@ -108,7 +126,10 @@ fn main() -> Result<()> {
         bail!("none of the requested backends can run here");
     }
 
-    let grid = GridOverride { nt: args.nt, nk: args.nk };
+    let grid = GridOverride {
+        nt: args.nt,
+        nk: args.nk,
+    };
     let models = model_paths(&args.models)?
         .iter()
         .map(|p| mechanics::load(p))
@@ -123,7 +144,9 @@ fn main() -> Result<()> {
             println!("\n== {} ({}) with {backend}", model.name, model.title);
             println!("{}", solve_header());
             for variant in &problems {
-                let criteria = variant.and_then(|v| v.criteria.clone()).unwrap_or_else(|| model.problem.criteria.clone());
+                let criteria = variant
+                    .and_then(|v| v.criteria.clone())
+                    .unwrap_or_else(|| model.problem.criteria.clone());
                 let mut runs: Vec<Run> = Vec::new();
                 for name in criteria {
                     let criterion: Criterion = name.parse().map_err(anyhow::Error::msg)?;
@@ -140,13 +163,17 @@ fn main() -> Result<()> {
                         options: options.clone(),
                         progress: false,
                     };
-                    let s = solve_case(&case).with_context(|| format!("{} / {name} / {backend}", model.name))?;
+                    let s = solve_case(&case)
+                        .with_context(|| format!("{} / {name} / {backend}", model.name))?;
                     println!("{}", solve_line(&s.run));
                     if !s.run.succeeded() && !s.run.status_message.is_empty() {
                         println!("    {}", s.run.status_message);
                     }
                     if s.run.distinct_optima > 1 {
-                        println!("    {} distinct local optima among {} starts; the best is kept", s.run.distinct_optima, s.run.starts);
+                        println!(
+                            "    {} distinct local optima among {} starts; the best is kept",
+                            s.run.distinct_optima, s.run.starts
+                        );
                     }
                     total += 1;
                     solved += usize::from(s.run.succeeded());
@@ -171,7 +198,8 @@ fn main() -> Result<()> {
     println!("\n{solved} of {total} solves converged");
     if let Some(path) = &args.json {
         let bytes = serde_json::to_vec_pretty(&out)?;
-        optcon::export::write_atomic(path, &bytes).with_context(|| format!("writing {}", path.display()))?;
+        optcon::export::write_atomic(path, &bytes)
+            .with_context(|| format!("writing {}", path.display()))?;
         println!("wrote {}", path.display());
     }
     Ok(())

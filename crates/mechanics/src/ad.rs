@@ -119,7 +119,12 @@ pub struct HyperDual {
 impl HyperDual {
     /// A variable seeded along the two directions.
     pub fn new(re: f64, e1: f64, e2: f64) -> HyperDual {
-        HyperDual { re, e1, e2, e12: 0.0 }
+        HyperDual {
+            re,
+            e1,
+            e2,
+            e12: 0.0,
+        }
     }
     /// Applies a scalar function with value `f`, first derivative `d1`, second `d2`.
     fn chain(self, f: f64, d1: f64, d2: f64) -> HyperDual {
@@ -135,13 +140,23 @@ impl HyperDual {
 impl Add for HyperDual {
     type Output = HyperDual;
     fn add(self, o: HyperDual) -> HyperDual {
-        HyperDual { re: self.re + o.re, e1: self.e1 + o.e1, e2: self.e2 + o.e2, e12: self.e12 + o.e12 }
+        HyperDual {
+            re: self.re + o.re,
+            e1: self.e1 + o.e1,
+            e2: self.e2 + o.e2,
+            e12: self.e12 + o.e12,
+        }
     }
 }
 impl Sub for HyperDual {
     type Output = HyperDual;
     fn sub(self, o: HyperDual) -> HyperDual {
-        HyperDual { re: self.re - o.re, e1: self.e1 - o.e1, e2: self.e2 - o.e2, e12: self.e12 - o.e12 }
+        HyperDual {
+            re: self.re - o.re,
+            e1: self.e1 - o.e1,
+            e2: self.e2 - o.e2,
+            e12: self.e12 - o.e12,
+        }
     }
 }
 impl Mul for HyperDual {
@@ -158,7 +173,12 @@ impl Mul for HyperDual {
 impl Mul<f64> for HyperDual {
     type Output = HyperDual;
     fn mul(self, k: f64) -> HyperDual {
-        HyperDual { re: self.re * k, e1: self.e1 * k, e2: self.e2 * k, e12: self.e12 * k }
+        HyperDual {
+            re: self.re * k,
+            e1: self.e1 * k,
+            e2: self.e2 * k,
+            e12: self.e12 * k,
+        }
     }
 }
 impl Neg for HyperDual {
@@ -169,7 +189,10 @@ impl Neg for HyperDual {
 }
 impl Real for HyperDual {
     fn cst(value: f64) -> Self {
-        HyperDual { re: value, ..HyperDual::default() }
+        HyperDual {
+            re: value,
+            ..HyperDual::default()
+        }
     }
     fn re(self) -> f64 {
         self.re

@@ -124,7 +124,10 @@ impl Chain {
             .map(|k| {
                 let row = &self.angle_map[k * nd..(k + 1) * nd];
                 let start = T::cst(if offset { self.angle_offset[k] } else { 0.0 });
-                row.iter().zip(q).filter(|(a, _)| **a != 0.0).fold(start, |s, (a, qi)| s + *qi * *a)
+                row.iter()
+                    .zip(q)
+                    .filter(|(a, _)| **a != 0.0)
+                    .fold(start, |s, (a, qi)| s + *qi * *a)
             })
             .collect()
     }
@@ -154,9 +157,13 @@ impl Chain {
             let pv = k.joint_vel[i];
             let pa = k.joint_acc[i];
             k.joint.push([p[0] + e[0] * l, p[1] + e[1] * l]);
-            k.joint_vel.push([pv[0] + n[0] * w * l, pv[1] + n[1] * w * l]);
+            k.joint_vel
+                .push([pv[0] + n[0] * w * l, pv[1] + n[1] * w * l]);
             let (tang, cent) = (wd * l, w * w * l);
-            k.joint_acc.push([pa[0] + n[0] * tang - e[0] * cent, pa[1] + n[1] * tang - e[1] * cent]);
+            k.joint_acc.push([
+                pa[0] + n[0] * tang - e[0] * cent,
+                pa[1] + n[1] * tang - e[1] * cent,
+            ]);
             k.e.push(e);
             k.n.push(n);
         }
@@ -184,7 +191,15 @@ impl Chain {
     /// Every mass-carrying body: segment centres of mass and point masses,
     /// with their mass.
     fn bodies(&self) -> impl Iterator<Item = (Attachment, f64)> + '_ {
-        let segs = self.segments.iter().enumerate().map(|(k, s)| (Attachment { segment: k, local: s.com }, s.mass));
+        let segs = self.segments.iter().enumerate().map(|(k, s)| {
+            (
+                Attachment {
+                    segment: k,
+                    local: s.com,
+                },
+                s.mass,
+            )
+        });
         segs.chain(self.point_masses.iter().map(|p| (p.at.clone(), p.mass)))
     }
 
@@ -201,7 +216,9 @@ impl Chain {
         let zero = T::cst(0.0);
         // Net "inertial minus applied" force on each segment and its moment about the proximal joint.
         let mut force = vec![[zero, zero]; ns];
-        let mut moment: Vec<T> = (0..ns).map(|k| kin.accel[k] * self.segments[k].inertia).collect();
+        let mut moment: Vec<T> = (0..ns)
+            .map(|k| kin.accel[k] * self.segments[k].inertia)
+            .collect();
         let g = self.gravity;
         for (at, m) in self.bodies() {
             if m == 0.0 {

@@ -31,7 +31,14 @@ impl Chain {
     }
 
     /// The Hessian of `λᵀ ID(q, v, a)` into `hess` (`3N_d × 3N_d`, full, symmetric).
-    pub fn inverse_dynamics_hessian(&self, q: &[f64], v: &[f64], a: &[f64], lambda: &[f64], hess: &mut [f64]) {
+    pub fn inverse_dynamics_hessian(
+        &self,
+        q: &[f64],
+        v: &[f64],
+        a: &[f64],
+        lambda: &[f64],
+        hess: &mut [f64],
+    ) {
         let nd = self.n_dof();
         let nx = 3 * nd;
         let x: Vec<f64> = q.iter().chain(v).chain(a).copied().collect();
@@ -42,7 +49,11 @@ impl Chain {
             let cols = if r < 2 * nd { 0..=r } else { 0..=nd - 1 };
             for c in cols {
                 let xs = seeded(&x, |i, xi| {
-                    HyperDual::new(xi, if i == r { 1.0 } else { 0.0 }, if i == c { 1.0 } else { 0.0 })
+                    HyperDual::new(
+                        xi,
+                        if i == r { 1.0 } else { 0.0 },
+                        if i == c { 1.0 } else { 0.0 },
+                    )
                 });
                 self.inverse_dynamics(&xs[..nd], &xs[nd..2 * nd], &xs[2 * nd..], &mut out);
                 let value: f64 = out.iter().zip(lambda).map(|(o, l)| o.e12 * l).sum();

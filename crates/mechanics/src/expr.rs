@@ -8,11 +8,18 @@
 
 /// Evaluates an expression; the error says what was expected where.
 pub fn eval(text: &str) -> Result<f64, String> {
-    let mut p = Parser { s: text.as_bytes(), i: 0 };
+    let mut p = Parser {
+        s: text.as_bytes(),
+        i: 0,
+    };
     let v = p.sum()?;
     p.skip_ws();
     if p.i != p.s.len() {
-        return Err(format!("unexpected '{}' at character {} of \"{text}\"", &text[p.i..], p.i + 1));
+        return Err(format!(
+            "unexpected '{}' at character {} of \"{text}\"",
+            &text[p.i..],
+            p.i + 1
+        ));
     }
     if !v.is_finite() {
         return Err(format!("\"{text}\" is not a finite number"));
@@ -68,7 +75,11 @@ impl Parser<'_> {
             return Ok(-self.unary()?);
         }
         let v = self.atom()?;
-        Ok(if self.keyword("deg") { v.to_radians() } else { v })
+        Ok(if self.keyword("deg") {
+            v.to_radians()
+        } else {
+            v
+        })
     }
     fn atom(&mut self) -> Result<f64, String> {
         match self.peek() {
@@ -85,7 +96,8 @@ impl Parser<'_> {
                 let start = self.i;
                 while self.i < self.s.len() {
                     let c = self.s[self.i];
-                    let exp_sign = (c == b'+' || c == b'-') && matches!(self.s[self.i - 1], b'e' | b'E');
+                    let exp_sign =
+                        (c == b'+' || c == b'-') && matches!(self.s[self.i - 1], b'e' | b'E');
                     if c.is_ascii_digit() || c == b'.' || c == b'e' || c == b'E' || exp_sign {
                         self.i += 1;
                     } else {
@@ -93,10 +105,14 @@ impl Parser<'_> {
                     }
                 }
                 let t = std::str::from_utf8(&self.s[start..self.i]).unwrap_or("");
-                t.parse::<f64>().map_err(|_| format!("\"{t}\" is not a number"))
+                t.parse::<f64>()
+                    .map_err(|_| format!("\"{t}\" is not a number"))
             }
             _ if self.keyword("pi") => Ok(std::f64::consts::PI),
-            _ => Err(format!("expected a number, 'pi' or '(' at character {}", self.i + 1)),
+            _ => Err(format!(
+                "expected a number, 'pi' or '(' at character {}",
+                self.i + 1
+            )),
         }
     }
 }

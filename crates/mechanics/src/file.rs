@@ -84,7 +84,13 @@ impl Default for Weights {
     /// The thesis' scalings for the arm: α_cc = 1, α_ct = 1e-4, α_qj = 1e-6,
     /// α_qa = 1e-4, α_qv = 1e-2.
     fn default() -> Self {
-        Weights { cc: 1.0, ct: 1e-4, qj: 1e-6, qa: 1e-4, qv: 1e-2 }
+        Weights {
+            cc: 1.0,
+            ct: 1e-4,
+            qj: 1e-6,
+            qa: 1e-4,
+            qv: 1e-2,
+        }
     }
 }
 
@@ -349,17 +355,30 @@ struct Ctx<'a> {
 }
 
 impl Ctx<'_> {
-    fn err(&self, offset: usize, field: impl Into<String>, message: impl Into<String>) -> ModelError {
+    fn err(
+        &self,
+        offset: usize,
+        field: impl Into<String>,
+        message: impl Into<String>,
+    ) -> ModelError {
         let before = &self.text[..offset.min(self.text.len())];
         let line = before.matches('\n').count() + 1;
         let column = before.len() - before.rfind('\n').map_or(0, |i| i + 1) + 1;
-        ModelError { file: self.file.to_path_buf(), line, column, field: field.into(), message: message.into() }
+        ModelError {
+            file: self.file.to_path_buf(),
+            line,
+            column,
+            field: field.into(),
+            message: message.into(),
+        }
     }
 
     fn num(&self, at: usize, field: &str, n: &Num) -> Result<f64, ModelError> {
         match n {
             Num::Float(x) if x.is_finite() => Ok(*x),
-            Num::Float(x) => Err(self.err(at, field, format!("expected a finite number, found {x}"))),
+            Num::Float(x) => {
+                Err(self.err(at, field, format!("expected a finite number, found {x}")))
+            }
             Num::Int(i) => Ok(*i as f64),
             Num::Text(t) => expr::eval(t).map_err(|e| self.err(at, field, e)),
         }
@@ -383,7 +402,9 @@ fn did_you_mean<'a>(name: &str, candidates: impl IntoIterator<Item = &'a str>) -
             row[0] = i + 1;
             for (j, cb) in b.iter().enumerate() {
                 let cur = row[j + 1];
-                row[j + 1] = (prev + usize::from(ca != *cb)).min(row[j] + 1).min(row[j + 1] + 1);
+                row[j + 1] = (prev + usize::from(ca != *cb))
+                    .min(row[j] + 1)
+                    .min(row[j + 1] + 1);
                 prev = cur;
             }
         }
@@ -393,18 +414,40 @@ fn did_you_mean<'a>(name: &str, candidates: impl IntoIterator<Item = &'a str>) -
     let best = all.iter().min_by_key(|c| distance(name, c));
     let list = all.join(", ");
     match best {
-        Some(b) if distance(name, b) <= 2.max(name.len() / 3) => format!("did you mean \"{b}\"? (known: {list})"),
+        Some(b) if distance(name, b) <= 2.max(name.len() / 3) => {
+            format!("did you mean \"{b}\"? (known: {list})")
+        }
         _ => format!("known: {list}"),
     }
 }
 
-fn lookup(ctx: &Ctx, at: usize, field: &str, kind: &str, name: &str, names: &[String]) -> Result<usize, ModelError> {
+fn lookup(
+    ctx: &Ctx,
+    at: usize,
+    field: &str,
+    kind: &str,
+    name: &str,
+    names: &[String],
+) -> Result<usize, ModelError> {
     names.iter().position(|n| n == name).ok_or_else(|| {
-        ctx.err(at, field, format!("no {kind} named \"{name}\"; {}", did_you_mean(name, names.iter().map(String::as_str))))
+        ctx.err(
+            at,
+            field,
+            format!(
+                "no {kind} named \"{name}\"; {}",
+                did_you_mean(name, names.iter().map(String::as_str))
+            ),
+        )
     })
 }
 
-fn unique(ctx: &Ctx, at: usize, field: &str, name: &str, seen: &[String]) -> Result<(), ModelError> {
+fn unique(
+    ctx: &Ctx,
+    at: usize,
+    field: &str,
+    name: &str,
+    seen: &[String],
+) -> Result<(), ModelError> {
     if seen.iter().any(|s| s == name) {
         return Err(ctx.err(at, field, format!("the name \"{name}\" is used twice")));
     }
@@ -443,7 +486,13 @@ pub fn parse(path: &Path, text: &str) -> Result<ModelFile, ModelError> {
     // Coordinates.
     let mut coordinates: Vec<String> = Vec::new();
     for (i, c) in spec.coordinate.iter().enumerate() {
-        unique(&ctx, c.span().start, &format!("coordinate[{i}].name"), &c.get_ref().name, &coordinates)?;
+        unique(
+            &ctx,
+            c.span().start,
+            &format!("coordinate[{i}].name"),
+            &c.get_ref().name,
+            &coordinates,
+        )?;
         coordinates.push(c.get_ref().name.clone());
     }
     if coordinates.is_empty() {
@@ -463,11 +512,19 @@ pub fn parse(path: &Path, text: &str) -> Result<ModelFile, ModelError> {
         unique(&ctx, at, &f("name"), &s.name, &names)?;
         let length = ctx.num(at, &f("length"), &s.length)?;
         if length <= 0.0 {
-            return Err(ctx.err(at, f("length"), format!("expected a length > 0 m, found {length}")));
+            return Err(ctx.err(
+                at,
+                f("length"),
+                format!("expected a length > 0 m, found {length}"),
+            ));
         }
         let mass = ctx.num(at, &f("mass"), &s.mass)?;
         if mass < 0.0 {
-            return Err(ctx.err(at, f("mass"), format!("expected a mass >= 0 kg, found {mass}")));
+            return Err(ctx.err(
+                at,
+                f("mass"),
+                format!("expected a mass >= 0 kg, found {mass}"),
+            ));
         }
         let com = ctx.pair(at, &f("com"), &s.com)?;
         let mut inertia = ctx.num(at, &f("inertia"), &s.inertia)?;
@@ -478,14 +535,29 @@ pub fn parse(path: &Path, text: &str) -> Result<ModelFile, ModelError> {
                 inertia -= mass * (com[0] * com[0] + com[1] * com[1]);
             }
             Some(other) => {
-                return Err(ctx.err(at, f("inertia_about"), format!("expected \"com\" or \"proximal\", found \"{other}\"")))
+                return Err(ctx.err(
+                    at,
+                    f("inertia_about"),
+                    format!("expected \"com\" or \"proximal\", found \"{other}\""),
+                ))
             }
         }
         if inertia < 0.0 {
-            return Err(ctx.err(at, f("inertia"), format!("the inertia about the centre of mass is {inertia} < 0 kg m²")));
+            return Err(ctx.err(
+                at,
+                f("inertia"),
+                format!("the inertia about the centre of mass is {inertia} < 0 kg m²"),
+            ));
         }
         let a = &s.angle;
-        let j = lookup(&ctx, at, &f("angle.coordinate"), "coordinate", &a.coordinate, &coordinates)?;
+        let j = lookup(
+            &ctx,
+            at,
+            &f("angle.coordinate"),
+            "coordinate",
+            &a.coordinate,
+            &coordinates,
+        )?;
         let sign = match &a.sign {
             Some(n) => ctx.num(at, &f("angle.sign"), n)?,
             None => 1.0,
@@ -498,7 +570,14 @@ pub fn parse(path: &Path, text: &str) -> Result<ModelFile, ModelError> {
         match a.relative_to.as_deref() {
             None | Some("ground") => {}
             Some(parent) => {
-                let p = lookup(&ctx, at, &f("angle.relative_to"), "earlier segment", parent, &names)?;
+                let p = lookup(
+                    &ctx,
+                    at,
+                    &f("angle.relative_to"),
+                    "earlier segment",
+                    parent,
+                    &names,
+                )?;
                 row.copy_from_slice(&angle_map[p * nd..(p + 1) * nd]);
                 offset += angle_offset[p];
             }
@@ -507,7 +586,13 @@ pub fn parse(path: &Path, text: &str) -> Result<ModelFile, ModelError> {
         angle_map.extend_from_slice(&row);
         angle_offset.push(offset);
         names.push(s.name.clone());
-        segments.push(Segment { name: s.name.clone(), length, mass, com, inertia });
+        segments.push(Segment {
+            name: s.name.clone(),
+            length,
+            mass,
+            com,
+            inertia,
+        });
     }
     if segments.is_empty() {
         return Err(ctx.err(0, "segment", "a model needs at least one [[segment]]"));
@@ -529,30 +614,67 @@ pub fn parse(path: &Path, text: &str) -> Result<ModelFile, ModelError> {
         let at = p.span().start;
         let p = p.get_ref();
         unique(&ctx, at, &format!("point[{i}].name"), &p.name, &point_names)?;
-        let segment = lookup(&ctx, at, &format!("point[{i}].segment"), "segment", &p.segment, &names)?;
+        let segment = lookup(
+            &ctx,
+            at,
+            &format!("point[{i}].segment"),
+            "segment",
+            &p.segment,
+            &names,
+        )?;
         let local = ctx.pair(at, &format!("point[{i}].at"), &p.at)?;
-        points.push(NamedPoint { name: p.name.clone(), at: Attachment { segment, local } });
+        points.push(NamedPoint {
+            name: p.name.clone(),
+            at: Attachment { segment, local },
+        });
         point_names.push(p.name.clone());
     }
     let mut point_masses = Vec::new();
     for (i, pm) in spec.point_mass.iter().enumerate() {
         let at = pm.span().start;
         let pm = pm.get_ref();
-        let p = lookup(&ctx, at, &format!("point_mass[{i}].point"), "point", &pm.point, &point_names)?;
+        let p = lookup(
+            &ctx,
+            at,
+            &format!("point_mass[{i}].point"),
+            "point",
+            &pm.point,
+            &point_names,
+        )?;
         let mass = ctx.num(at, &format!("point_mass[{i}].mass"), &pm.mass)?;
         if mass < 0.0 {
-            return Err(ctx.err(at, format!("point_mass[{i}].mass"), format!("expected a mass >= 0 kg, found {mass}")));
+            return Err(ctx.err(
+                at,
+                format!("point_mass[{i}].mass"),
+                format!("expected a mass >= 0 kg, found {mass}"),
+            ));
         }
-        point_masses.push(PointMass { at: points[p].at.clone(), mass });
+        point_masses.push(PointMass {
+            at: points[p].at.clone(),
+            mass,
+        });
     }
     let mut point_forces = Vec::new();
     for (i, pf) in spec.point_force.iter().enumerate() {
         let at = pf.span().start;
         let pf = pf.get_ref();
         let field = format!("point_force[{i}]");
-        let p = lookup(&ctx, at, &format!("{field}.point"), "point", &pf.point, &point_names)?;
-        let force = [ctx.num(at, &field, &pf.force[0])?, ctx.num(at, &field, &pf.force[1])?];
-        point_forces.push(PointForce { at: points[p].at.clone(), force });
+        let p = lookup(
+            &ctx,
+            at,
+            &format!("{field}.point"),
+            "point",
+            &pf.point,
+            &point_names,
+        )?;
+        let force = [
+            ctx.num(at, &field, &pf.force[0])?,
+            ctx.num(at, &field, &pf.force[1])?,
+        ];
+        point_forces.push(PointForce {
+            at: points[p].at.clone(),
+            force,
+        });
     }
 
     let chain = Chain {
@@ -579,7 +701,12 @@ pub fn parse(path: &Path, text: &str) -> Result<ModelFile, ModelError> {
     })
 }
 
-fn actuators(ctx: &Ctx, specs: &[Spanned<ActuatorSpec>], chain: &Chain, segments: &[String]) -> Result<Actuation, ModelError> {
+fn actuators(
+    ctx: &Ctx,
+    specs: &[Spanned<ActuatorSpec>],
+    chain: &Chain,
+    segments: &[String],
+) -> Result<Actuation, ModelError> {
     let nd = chain.n_dof();
     let nc = specs.len();
     if nc == 0 {
@@ -606,9 +733,13 @@ fn actuators(ctx: &Ctx, specs: &[Spanned<ActuatorSpec>], chain: &Chain, segments
         // segment j: φ = θ_j − θ_{j−1} (θ_j alone for the ground pin), so its
         // generalised force is (∂φ/∂q)ᵀ = A_j − A_{j−1}.
         let mut joint_moment = |j: usize, w: f64| {
-            for i in 0..nd {
-                let parent = if j == 0 { 0.0 } else { chain.angle_map[(j - 1) * nd + i] };
-                column[i] += w * (chain.angle_map[j * nd + i] - parent);
+            for (i, col) in column.iter_mut().enumerate() {
+                let parent = if j == 0 {
+                    0.0
+                } else {
+                    chain.angle_map[(j - 1) * nd + i]
+                };
+                *col += w * (chain.angle_map[j * nd + i] - parent);
             }
         };
         if let Some(joint) = &s.joint {
@@ -620,14 +751,25 @@ fn actuators(ctx: &Ctx, specs: &[Spanned<ActuatorSpec>], chain: &Chain, segments
             joint_moment(j, ctx.num(at, &f("joints"), w)?);
         }
         for (name, w) in &s.coordinates {
-            let i = lookup(ctx, at, &f("coordinates"), "coordinate", name, &chain.coordinates)?;
+            let i = lookup(
+                ctx,
+                at,
+                &f("coordinates"),
+                "coordinate",
+                name,
+                &chain.coordinates,
+            )?;
             column[i] += ctx.num(at, &f("coordinates"), w)?;
         }
         if column.iter().all(|c| *c == 0.0) {
-            return Err(ctx.err(at, f("joint"), "the actuator acts on nothing: give joint, joints or coordinates"));
+            return Err(ctx.err(
+                at,
+                f("joint"),
+                "the actuator acts on nothing: give joint, joints or coordinates",
+            ));
         }
-        for i in 0..nd {
-            act.matrix[i * nc + k] = gain * column[i];
+        for (i, col) in column.iter().enumerate() {
+            act.matrix[i * nc + k] = gain * col;
         }
         let lower = match &s.lower {
             Some(n) => ctx.num(at, &f("lower"), n)?,
@@ -638,10 +780,15 @@ fn actuators(ctx: &Ctx, specs: &[Spanned<ActuatorSpec>], chain: &Chain, segments
             None => f64::INFINITY,
         };
         if lower > upper {
-            return Err(ctx.err(at, f("lower"), format!("lower bound {lower} exceeds upper bound {upper}")));
+            return Err(ctx.err(
+                at,
+                f("lower"),
+                format!("lower bound {lower} exceeds upper bound {upper}"),
+            ));
         }
         act.names.push(s.name.clone());
-        act.units.push(s.unit.clone().unwrap_or_else(|| "N m".into()));
+        act.units
+            .push(s.unit.clone().unwrap_or_else(|| "N m".into()));
         act.lower.push(lower);
         act.upper.push(upper);
     }
@@ -650,7 +797,11 @@ fn actuators(ctx: &Ctx, specs: &[Spanned<ActuatorSpec>], chain: &Chain, segments
 
 fn count(ctx: &Ctx, at: usize, field: &str, v: i64, min: i64) -> Result<usize, ModelError> {
     if v < min {
-        return Err(ctx.err(at, field, format!("expected an integer >= {min}, found {v}")));
+        return Err(ctx.err(
+            at,
+            field,
+            format!("expected an integer >= {min}, found {v}"),
+        ));
     }
     Ok(v as usize)
 }
@@ -658,18 +809,30 @@ fn count(ctx: &Ctx, at: usize, field: &str, v: i64, min: i64) -> Result<usize, M
 fn criteria(ctx: &Ctx, at: usize, field: &str, list: &[String]) -> Result<Vec<String>, ModelError> {
     for c in list {
         if !CRITERIA.contains(&c.as_str()) {
-            return Err(ctx.err(at, field, format!("unknown criterion \"{c}\"; {}", did_you_mean(c, CRITERIA))));
+            return Err(ctx.err(
+                at,
+                field,
+                format!("unknown criterion \"{c}\"; {}", did_you_mean(c, CRITERIA)),
+            ));
         }
     }
     Ok(list.to_vec())
 }
 
-fn problem(ctx: &Ctx, spec: &Spanned<ProblemFile>, coordinates: &[String]) -> Result<ProblemSpec, ModelError> {
+fn problem(
+    ctx: &Ctx,
+    spec: &Spanned<ProblemFile>,
+    coordinates: &[String],
+) -> Result<ProblemSpec, ModelError> {
     let at = spec.span().start;
     let p = spec.get_ref();
     let duration = ctx.num(at, "problem.duration", &p.duration)?;
     if duration <= 0.0 {
-        return Err(ctx.err(at, "problem.duration", format!("expected T > 0 s, found {duration}")));
+        return Err(ctx.err(
+            at,
+            "problem.duration",
+            format!("expected T > 0 s, found {duration}"),
+        ));
     }
     let nt = count(ctx, at, "problem.nt", p.nt, 1)?;
     let nk = count(ctx, at, "problem.nk", p.nk, 2)?;
@@ -684,18 +847,32 @@ fn problem(ctx: &Ctx, spec: &Spanned<ProblemFile>, coordinates: &[String]) -> Re
             AtSpec::Name(s) if s == "start" => Station::Start,
             AtSpec::Name(s) if s == "end" => Station::End,
             AtSpec::Name(s) => {
-                return Err(ctx.err(cat, f("at"), format!("expected \"start\", \"end\" or a station number, found \"{s}\"")))
+                return Err(ctx.err(
+                    cat,
+                    f("at"),
+                    format!("expected \"start\", \"end\" or a station number, found \"{s}\""),
+                ))
             }
             AtSpec::Index(j) => Station::Index(count(ctx, cat, &f("at"), *j, 0)?),
         };
-        let values = |map: &BTreeMap<String, Num>, name: &str| -> Result<Vec<(usize, f64)>, ModelError> {
-            map.iter()
-                .map(|(k, v)| Ok((lookup(ctx, cat, &f(name), "coordinate", k, coordinates)?, ctx.num(cat, &f(name), v)?)))
-                .collect()
-        };
+        let values =
+            |map: &BTreeMap<String, Num>, name: &str| -> Result<Vec<(usize, f64)>, ModelError> {
+                map.iter()
+                    .map(|(k, v)| {
+                        Ok((
+                            lookup(ctx, cat, &f(name), "coordinate", k, coordinates)?,
+                            ctx.num(cat, &f(name), v)?,
+                        ))
+                    })
+                    .collect()
+            };
         let q = values(&c.q, "q")?;
         let qdot = values(&c.qdot, "qdot")?;
-        conditions.push(Condition { at: station, q, qdot });
+        conditions.push(Condition {
+            at: station,
+            q,
+            qdot,
+        });
     }
 
     let mut restrictions = Vec::new();
@@ -705,7 +882,10 @@ fn problem(ctx: &Ctx, spec: &Spanned<ProblemFile>, coordinates: &[String]) -> Re
         let f = |name: &str| format!("problem.restriction[{i}].{name}");
         let mut terms = Vec::new();
         for (k, v) in &r.terms {
-            terms.push((lookup(ctx, rat, &f("terms"), "coordinate", k, coordinates)?, ctx.num(rat, &f("terms"), v)?));
+            terms.push((
+                lookup(ctx, rat, &f("terms"), "coordinate", k, coordinates)?,
+                ctx.num(rat, &f("terms"), v)?,
+            ));
         }
         if terms.is_empty() {
             return Err(ctx.err(rat, f("terms"), "a restriction needs at least one term"));
@@ -719,16 +899,33 @@ fn problem(ctx: &Ctx, spec: &Spanned<ProblemFile>, coordinates: &[String]) -> Re
             None => f64::INFINITY,
         };
         if lower > upper {
-            return Err(ctx.err(rat, f("lower"), format!("lower bound {lower} exceeds upper bound {upper}")));
+            return Err(ctx.err(
+                rat,
+                f("lower"),
+                format!("lower bound {lower} exceeds upper bound {upper}"),
+            ));
         }
         if lower == f64::NEG_INFINITY && upper == f64::INFINITY {
-            return Err(ctx.err(rat, f("lower"), "a restriction needs a lower or an upper bound"));
+            return Err(ctx.err(
+                rat,
+                f("lower"),
+                "a restriction needs a lower or an upper bound",
+            ));
         }
         let name = r.name.clone().unwrap_or_else(|| {
-            let sum: Vec<String> = r.terms.keys().map(|k| format!("{} {k}", r.terms[k].as_text())).collect();
+            let sum: Vec<String> = r
+                .terms
+                .keys()
+                .map(|k| format!("{} {k}", r.terms[k].as_text()))
+                .collect();
             format!("{lower:.4} <= {} <= {upper:.4}", sum.join(" + "))
         });
-        restrictions.push(Restriction { name, terms, lower, upper });
+        restrictions.push(Restriction {
+            name,
+            terms,
+            lower,
+            upper,
+        });
     }
 
     let mut variants = Vec::new();
@@ -740,7 +937,11 @@ fn problem(ctx: &Ctx, spec: &Spanned<ProblemFile>, coordinates: &[String]) -> Re
             Some(d) => {
                 let d = ctx.num(vat, &f("duration"), d)?;
                 if d <= 0.0 {
-                    return Err(ctx.err(vat, f("duration"), format!("expected T > 0 s, found {d}")));
+                    return Err(ctx.err(
+                        vat,
+                        f("duration"),
+                        format!("expected T > 0 s, found {d}"),
+                    ));
                 }
                 Some(d)
             }
@@ -749,7 +950,11 @@ fn problem(ctx: &Ctx, spec: &Spanned<ProblemFile>, coordinates: &[String]) -> Re
         variants.push(Variant {
             name: v.name.clone(),
             description: v.description.clone().unwrap_or_default(),
-            criteria: v.criteria.as_ref().map(|c| criteria(ctx, vat, &f("criteria"), c)).transpose()?,
+            criteria: v
+                .criteria
+                .as_ref()
+                .map(|c| criteria(ctx, vat, &f("criteria"), c))
+                .transpose()?,
             zero_end_accelerations: v.zero_end_accelerations,
             control_bounds: v.control_bounds,
             duration,

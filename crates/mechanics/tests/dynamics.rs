@@ -10,7 +10,10 @@ use std::path::Path;
 struct Lcg(u64);
 impl Lcg {
     fn next(&mut self) -> f64 {
-        self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         ((self.0 >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
     }
     fn vec(&mut self, n: usize, scale: f64) -> Vec<f64> {
@@ -26,7 +29,13 @@ fn arm() -> Chain {
 /// Four segments, mixed relative and absolute angles, off-axis centres of
 /// mass, point masses and forces: exercises every term of the recursion.
 fn odd_chain() -> Chain {
-    let seg = |name: &str, l: f64, m: f64, com: [f64; 2], i: f64| Segment { name: name.into(), length: l, mass: m, com, inertia: i };
+    let seg = |name: &str, l: f64, m: f64, com: [f64; 2], i: f64| Segment {
+        name: name.into(),
+        length: l,
+        mass: m,
+        com,
+        inertia: i,
+    };
     Chain {
         coordinates: vec!["a".into(), "b".into(), "c".into(), "d".into()],
         segments: vec![
@@ -36,12 +45,26 @@ fn odd_chain() -> Chain {
             seg("s3", 0.055, 0.5, [0.03, 0.01], 0.0003),
         ],
         // s0 = a, s1 = a + b (relative), s2 = c (absolute), s3 = c - 2d + 0.3
-        angle_map: vec![1.0, 0.0, 0.0, 0.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, -2.0],
+        angle_map: vec![
+            1.0, 0.0, 0.0, 0.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, -2.0,
+        ],
         angle_offset: vec![0.1, 0.1, -0.4, 0.3],
         base: [0.2, -0.1],
         gravity: [0.3, -9.81],
-        point_masses: vec![PointMass { at: Attachment { segment: 3, local: [0.055, 0.0] }, mass: 0.7 }],
-        point_forces: vec![PointForce { at: Attachment { segment: 2, local: [0.2, 0.05] }, force: [3.0, -12.0] }],
+        point_masses: vec![PointMass {
+            at: Attachment {
+                segment: 3,
+                local: [0.055, 0.0],
+            },
+            mass: 0.7,
+        }],
+        point_forces: vec![PointForce {
+            at: Attachment {
+                segment: 2,
+                local: [0.2, 0.05],
+            },
+            force: [3.0, -12.0],
+        }],
         points: vec![],
     }
 }
@@ -54,7 +77,9 @@ fn lagrange_equations(chain: &Chain, q: &[f64], v: &[f64], a: &[f64]) -> Vec<f64
         let xs: Vec<HyperDual> = x
             .iter()
             .enumerate()
-            .map(|(i, &xi)| HyperDual::new(xi, f64::from(u8::from(i == r)), f64::from(u8::from(i == c))))
+            .map(|(i, &xi)| {
+                HyperDual::new(xi, f64::from(u8::from(i == r)), f64::from(u8::from(i == c)))
+            })
             .collect();
         chain.lagrangian(&xs[..n], &xs[n..])
     };
@@ -71,7 +96,10 @@ fn lagrange_equations(chain: &Chain, q: &[f64], v: &[f64], a: &[f64]) -> Vec<f64
 
 fn assert_close(a: &[f64], b: &[f64], tol: f64, what: &str) {
     for (i, (x, y)) in a.iter().zip(b).enumerate() {
-        assert!((x - y).abs() <= tol * 1f64.max(x.abs()).max(y.abs()), "{what}[{i}]: {x} vs {y}");
+        assert!(
+            (x - y).abs() <= tol * 1f64.max(x.abs()).max(y.abs()),
+            "{what}[{i}]: {x} vs {y}"
+        );
     }
 }
 
@@ -84,7 +112,12 @@ fn inverse_dynamics_equal_the_lagrange_equations_at_random_states() {
             let (q, v, a) = (rng.vec(n, 3.0), rng.vec(n, 5.0), rng.vec(n, 40.0));
             let mut id = vec![0.0; n];
             chain.inverse_dynamics(&q, &v, &a, &mut id);
-            assert_close(&id, &lagrange_equations(&chain, &q, &v, &a), 1e-11, "ID vs Lagrange");
+            assert_close(
+                &id,
+                &lagrange_equations(&chain, &q, &v, &a),
+                1e-11,
+                "ID vs Lagrange",
+            );
         }
     }
 }
@@ -95,9 +128,22 @@ fn the_straight_arm_held_horizontal_needs_the_hand_computed_moments() {
     // Elbow: 11 N at 0.16 m + 15 N at 0.32 m.
     let chain = arm();
     let mut id = [0.0; 2];
-    chain.inverse_dynamics(&[0.0, std::f64::consts::FRAC_PI_2], &[0.0; 2], &[0.0; 2], &mut id);
-    assert!((id[0] - (11.0 * 0.16 + 15.0 * 0.32)).abs() < 1e-12, "elbow {}", id[0]);
-    assert!((id[1] - (20.0 * 0.125 + 11.0 * 0.41 + 15.0 * 0.57)).abs() < 1e-12, "shoulder {}", id[1]);
+    chain.inverse_dynamics(
+        &[0.0, std::f64::consts::FRAC_PI_2],
+        &[0.0; 2],
+        &[0.0; 2],
+        &mut id,
+    );
+    assert!(
+        (id[0] - (11.0 * 0.16 + 15.0 * 0.32)).abs() < 1e-12,
+        "elbow {}",
+        id[0]
+    );
+    assert!(
+        (id[1] - (20.0 * 0.125 + 11.0 * 0.41 + 15.0 * 0.57)).abs() < 1e-12,
+        "shoulder {}",
+        id[1]
+    );
     // Hanging straight down: no moment at all.
     chain.inverse_dynamics(&[0.0, 0.0], &[0.0; 2], &[0.0; 2], &mut id);
     assert!(id[0].abs() < 1e-12 && id[1].abs() < 1e-12);
@@ -135,13 +181,21 @@ fn ad_jacobian_and_hessian_match_central_differences() {
                 for r in 0..n {
                     let fd = (fp[r] - fm[r]) / (2.0 * h);
                     let an = jac[r * nx + c];
-                    assert!((fd - an).abs() < 1e-6 * 1f64.max(an.abs()), "jac ({r},{c}): {an} vs {fd}");
+                    assert!(
+                        (fd - an).abs() < 1e-6 * 1f64.max(an.abs()),
+                        "jac ({r},{c}): {an} vs {fd}"
+                    );
                 }
                 for r in 0..nx {
                     // ∂/∂x_c of λᵀ ∂ID/∂x_r
-                    let fd: f64 = (0..n).map(|i| lambda[i] * (jp[i * nx + r] - jm[i * nx + r]) / (2.0 * h)).sum();
+                    let fd: f64 = (0..n)
+                        .map(|i| lambda[i] * (jp[i * nx + r] - jm[i * nx + r]) / (2.0 * h))
+                        .sum();
                     let an = hess[r * nx + c];
-                    assert!((fd - an).abs() < 1e-5 * 1f64.max(an.abs()), "hess ({r},{c}): {an} vs {fd}");
+                    assert!(
+                        (fd - an).abs() < 1e-5 * 1f64.max(an.abs()),
+                        "hess ({r},{c}): {an} vs {fd}"
+                    );
                 }
             }
         }

@@ -29,7 +29,10 @@ fn the_arm_maps_to_identity_actuation_and_thesis_bounds() {
     let m = mechanics::load(&models_dir().join("arm_sagittal.toml")).unwrap();
     assert_eq!(m.actuation.matrix, vec![1.0, 0.0, 0.0, 1.0]);
     assert_eq!(m.actuation.lower, vec![-3.98, -7.65]);
-    assert_eq!(m.problem.restrictions[0].upper, 3.0 * std::f64::consts::PI / 4.0);
+    assert_eq!(
+        m.problem.restrictions[0].upper,
+        3.0 * std::f64::consts::PI / 4.0
+    );
     assert_eq!(m.problem.variants[0].name, "zero_end_acc");
 }
 
@@ -61,12 +64,28 @@ fn a_misspelt_coordinate_suggests_the_right_one() {
 
 #[test]
 fn bad_grid_sizes_and_bounds_are_refused() {
-    let e = parse(Path::new("a.toml"), &arm_text().replace("nk = 33", "nk = 1")).unwrap_err();
+    let e = parse(
+        Path::new("a.toml"),
+        &arm_text().replace("nk = 33", "nk = 1"),
+    )
+    .unwrap_err();
     assert_eq!(e.field, "problem.nk");
-    let e = parse(Path::new("a.toml"), &arm_text().replace("lower = -3.98", "lower = 20")).unwrap_err();
+    let e = parse(
+        Path::new("a.toml"),
+        &arm_text().replace("lower = -3.98", "lower = 20"),
+    )
+    .unwrap_err();
     assert_eq!(e.field, "actuator[0].lower");
-    let e = parse(Path::new("a.toml"), &arm_text().replace("duration = 0.5", "duration = 0")).unwrap_err();
+    let e = parse(
+        Path::new("a.toml"),
+        &arm_text().replace("duration = 0.5", "duration = 0"),
+    )
+    .unwrap_err();
     assert_eq!(e.field, "problem.duration");
-    let e = parse(Path::new("a.toml"), &arm_text().replace("\"3*pi/4\"", "\"3*pie/4\"")).unwrap_err();
+    let e = parse(
+        Path::new("a.toml"),
+        &arm_text().replace("\"3*pi/4\"", "\"3*pie/4\""),
+    )
+    .unwrap_err();
     assert!(e.field.contains("upper"), "{e}");
 }

@@ -20,7 +20,10 @@ pub struct CheckOptions {
 
 impl Default for CheckOptions {
     fn default() -> Self {
-        CheckOptions { step: 1e-6, obj_factor: 1.0 }
+        CheckOptions {
+            step: 1e-6,
+            obj_factor: 1.0,
+        }
     }
 }
 
@@ -46,7 +49,13 @@ impl EntryError {
         let excess = ((analytic - fd).abs() - noise).max(0.0);
         let error = excess / 1f64.max(analytic.abs()).max(fd.abs());
         if error > self.error || error.is_nan() {
-            *self = EntryError { row, col, analytic, finite_difference: fd, error };
+            *self = EntryError {
+                row,
+                col,
+                analytic,
+                finite_difference: fd,
+                error,
+            };
         }
     }
 }
@@ -65,13 +74,19 @@ pub struct DerivativeReport {
 impl DerivativeReport {
     /// Whether every worst error is below `tol`.
     pub fn passed(&self, tol: f64) -> bool {
-        [self.gradient, self.jacobian, self.hessian].iter().all(|e| e.error <= tol)
+        [self.gradient, self.jacobian, self.hessian]
+            .iter()
+            .all(|e| e.error <= tol)
     }
 }
 
 impl fmt::Display for DerivativeReport {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        for (name, e) in [("gradient", self.gradient), ("jacobian", self.jacobian), ("hessian", self.hessian)] {
+        for (name, e) in [
+            ("gradient", self.gradient),
+            ("jacobian", self.jacobian),
+            ("hessian", self.hessian),
+        ] {
             writeln!(
                 f,
                 "{name}: worst error {:.3e} at ({}, {}): analytic {:.9e}, finite difference {:.9e}",
@@ -82,7 +97,11 @@ impl fmt::Display for DerivativeReport {
     }
 }
 
-fn dense_jacobian(nlp: &dyn Nlp, x: &[f64], structure: &[(usize, usize)]) -> Result<Vec<f64>, EvalError> {
+fn dense_jacobian(
+    nlp: &dyn Nlp,
+    x: &[f64],
+    structure: &[(usize, usize)],
+) -> Result<Vec<f64>, EvalError> {
     let (n, m) = (nlp.n_vars(), nlp.n_constraints());
     let mut values = vec![0.0; structure.len()];
     nlp.jacobian_values(x, &mut values)?;
@@ -124,7 +143,11 @@ pub fn check_derivatives(
 ) -> Result<DerivativeReport, EvalError> {
     let (n, m) = (nlp.n_vars(), nlp.n_constraints());
     assert_eq!(x.len(), n, "check_derivatives: x has the wrong length");
-    assert_eq!(lambda.len(), m, "check_derivatives: lambda has the wrong length");
+    assert_eq!(
+        lambda.len(),
+        m,
+        "check_derivatives: lambda has the wrong length"
+    );
     let jac_structure = nlp.jacobian_structure();
     let hess_structure = nlp.hessian_structure();
 
@@ -135,7 +158,10 @@ pub fn check_derivatives(
     nlp.hessian_values(x, options.obj_factor, lambda, &mut hess_values)?;
     let mut hess = vec![0.0; n * n];
     for (&(r, c), v) in hess_structure.iter().zip(&hess_values) {
-        assert!(r >= c, "hessian structure entry ({r}, {c}) is not in the lower triangle");
+        assert!(
+            r >= c,
+            "hessian structure entry ({r}, {c}) is not in the lower triangle"
+        );
         hess[r * n + c] += v;
         if r != c {
             hess[c * n + r] += v;
@@ -162,12 +188,26 @@ pub fn check_derivatives(
         xp[j] = x[j];
 
         let noise = |a: f64, b: f64| 10.0 * f64::EPSILON * (a.abs() + b.abs()) / (2.0 * h);
-        report.gradient.consider(0, j, grad[j], (fp - fm) / (2.0 * h), noise(fp, fm));
+        report
+            .gradient
+            .consider(0, j, grad[j], (fp - fm) / (2.0 * h), noise(fp, fm));
         for i in 0..m {
-            report.jacobian.consider(i, j, jac[i * n + j], (gp[i] - gm[i]) / (2.0 * h), noise(gp[i], gm[i]));
+            report.jacobian.consider(
+                i,
+                j,
+                jac[i * n + j],
+                (gp[i] - gm[i]) / (2.0 * h),
+                noise(gp[i], gm[i]),
+            );
         }
         for i in 0..n {
-            report.hessian.consider(i, j, hess[i * n + j], (lp[i] - lm[i]) / (2.0 * h), noise(lp[i], lm[i]));
+            report.hessian.consider(
+                i,
+                j,
+                hess[i * n + j],
+                (lp[i] - lm[i]) / (2.0 * h),
+                noise(lp[i], lm[i]),
+            );
         }
     }
     Ok(report)
@@ -230,7 +270,13 @@ mod tests {
                 vec![(0, 0), (1, 0), (1, 1)]
             }
         }
-        fn hessian_values(&self, x: &[f64], s: f64, l: &[f64], v: &mut [f64]) -> Result<(), EvalError> {
+        fn hessian_values(
+            &self,
+            x: &[f64],
+            s: f64,
+            l: &[f64],
+            v: &mut [f64],
+        ) -> Result<(), EvalError> {
             let h00 = 2.0 * x[1] * s;
             let h10 = 2.0 * x[0] * s + l[0];
             let h11 = -x[1].sin() * s + 6.0 * x[1] * l[1];
@@ -248,14 +294,20 @@ mod tests {
 
     #[test]
     fn correct_derivatives_pass() {
-        let p = Planted { wrong_jacobian: false, missing_hessian_entry: false };
+        let p = Planted {
+            wrong_jacobian: false,
+            missing_hessian_entry: false,
+        };
         let r = check_derivatives(&p, &X, &L, &CheckOptions::default()).unwrap();
         assert!(r.passed(1e-7), "{r}");
     }
 
     #[test]
     fn a_wrong_jacobian_entry_is_found() {
-        let p = Planted { wrong_jacobian: true, missing_hessian_entry: false };
+        let p = Planted {
+            wrong_jacobian: true,
+            missing_hessian_entry: false,
+        };
         let r = check_derivatives(&p, &X, &L, &CheckOptions::default()).unwrap();
         assert!(!r.passed(1e-4));
         assert_eq!((r.jacobian.row, r.jacobian.col), (1, 1));
@@ -263,7 +315,10 @@ mod tests {
 
     #[test]
     fn a_missing_hessian_entry_is_found() {
-        let p = Planted { wrong_jacobian: false, missing_hessian_entry: true };
+        let p = Planted {
+            wrong_jacobian: false,
+            missing_hessian_entry: true,
+        };
         let r = check_derivatives(&p, &X, &L, &CheckOptions::default()).unwrap();
         assert!(r.hessian.error > 1e-2, "{r}");
     }

@@ -111,11 +111,20 @@ mod tests {
     #[test]
     fn validate_rejects_bad_ranges() {
         assert!(Options::default().validate().is_ok());
-        let bad = Options { tolerance: Some(-1.0), ..Options::default() };
+        let bad = Options {
+            tolerance: Some(-1.0),
+            ..Options::default()
+        };
         assert_eq!(bad.validate().unwrap_err().name, "tolerance");
-        let bad = Options { max_iterations: Some(0), ..Options::default() };
+        let bad = Options {
+            max_iterations: Some(0),
+            ..Options::default()
+        };
         assert_eq!(bad.validate().unwrap_err().name, "max_iterations");
-        let bad = Options { max_wall_time: Some(f64::NAN), ..Options::default() };
+        let bad = Options {
+            max_wall_time: Some(f64::NAN),
+            ..Options::default()
+        };
         assert!(bad.validate().is_err());
     }
 
@@ -123,6 +132,9 @@ mod tests {
     fn native_values_parse_by_shape() {
         assert_eq!(NativeValue::parse("12"), NativeValue::Int(12));
         assert_eq!(NativeValue::parse("1e-8"), NativeValue::Num(1e-8));
-        assert_eq!(NativeValue::parse("adaptive"), NativeValue::Str("adaptive".into()));
+        assert_eq!(
+            NativeValue::parse("adaptive"),
+            NativeValue::Str("adaptive".into())
+        );
     }
 }

@@ -17,7 +17,13 @@ struct Local {
 
 impl Local {
     fn new(nd: usize, nc: usize) -> Local {
-        Local { q: vec![0.0; nd], v: vec![0.0; nd], a: vec![0.0; nd], c: vec![0.0; nc], id: vec![0.0; nd] }
+        Local {
+            q: vec![0.0; nd],
+            v: vec![0.0; nd],
+            a: vec![0.0; nd],
+            c: vec![0.0; nc],
+            id: vec![0.0; nd],
+        }
     }
 }
 
@@ -73,10 +79,14 @@ impl<D: Dynamics> Nlp for Transcription<D> {
             for (gp, p) in pts.iter().enumerate() {
                 local_state(g, z, j, &p.weights, &mut l.q, &mut l.v, &mut l.a);
                 controls(g, z, p.control_interval, p.control_s, &mut l.c);
-                self.dynamics.inverse_dynamics(&l.q, &l.v, &l.a, &mut l.id)?;
+                self.dynamics
+                    .inverse_dynamics(&l.q, &l.v, &l.a, &mut l.id)?;
                 let row0 = (2 * j + gp) * nd;
                 for i in 0..nd {
-                    let act: f64 = self.control_cols[i].iter().map(|&c| self.dynamics.actuation(i, c) * l.c[c]).sum();
+                    let act: f64 = self.control_cols[i]
+                        .iter()
+                        .map(|&c| self.dynamics.actuation(i, c) * l.c[c])
+                        .sum();
                     out[row0 + i] = l.id[i] - act;
                 }
             }
@@ -160,7 +170,13 @@ impl<D: Dynamics> Nlp for Transcription<D> {
         self.hess_structure.clone()
     }
 
-    fn hessian_values(&self, z: &[f64], obj_factor: f64, lambda: &[f64], values: &mut [f64]) -> Result<(), EvalError> {
+    fn hessian_values(
+        &self,
+        z: &[f64],
+        obj_factor: f64,
+        lambda: &[f64],
+        values: &mut [f64],
+    ) -> Result<(), EvalError> {
         let g = &self.grid;
         let nd = g.nd;
         let nx = 3 * nd;
@@ -192,7 +208,8 @@ impl<D: Dynamics> Nlp for Transcription<D> {
                                 let mut sum = 0.0;
                                 for (x, wxs) in wx.iter().enumerate() {
                                     for (y, wyt) in wx.iter().enumerate() {
-                                        sum += wxs[s] * wyt[t] * hx[(x * nd + m) * nx + y * nd + pp];
+                                        sum +=
+                                            wxs[s] * wyt[t] * hx[(x * nd + m) * nx + y * nd + pp];
                                     }
                                 }
                                 values[slots[r * nl + c]] += sum;
@@ -230,4 +247,3 @@ impl<D: Dynamics> Nlp for Transcription<D> {
         EvalError::check_finite("Hessian of the Lagrangian", values)
     }
 }
-

@@ -75,7 +75,12 @@ pub fn slot_scale(s: usize, h: f64) -> f64 {
 impl StateWeights {
     /// Weights at ξ on an interval of length `h`.
     pub fn at(xi: f64, h: f64) -> StateWeights {
-        let mut w = StateWeights { q: [0.0; 4], v: [0.0; 4], a: [0.0; 4], jerk: [0.0; 4] };
+        let mut w = StateWeights {
+            q: [0.0; 4],
+            v: [0.0; 4],
+            a: [0.0; 4],
+            jerk: [0.0; 4],
+        };
         for (s, hs) in HERMITE.iter().enumerate() {
             let d1 = hs.derivative();
             let d2 = d1.derivative();
@@ -107,7 +112,12 @@ mod tests {
     #[test]
     fn hermite_reproduces_any_cubic_exactly() {
         let c = [0.3, -1.2, 2.5, 0.7];
-        let p = |t: f64| (c[0] + c[1] * t + c[2] * t * t + c[3] * t * t * t, c[1] + 2.0 * c[2] * t + 3.0 * c[3] * t * t);
+        let p = |t: f64| {
+            (
+                c[0] + c[1] * t + c[2] * t * t + c[3] * t * t * t,
+                c[1] + 2.0 * c[2] * t + 3.0 * c[3] * t * t,
+            )
+        };
         let (t0, h) = (0.4, 0.13);
         for xi in [0.0, 0.21, 0.5, 0.77, 1.0] {
             let t = t0 + xi * h;

@@ -25,7 +25,13 @@ pub enum Criterion {
 
 impl Criterion {
     /// All five, in the thesis' order.
-    pub const ALL: [Criterion; 5] = [Criterion::Cc, Criterion::Ct, Criterion::Qj, Criterion::Qa, Criterion::Qv];
+    pub const ALL: [Criterion; 5] = [
+        Criterion::Cc,
+        Criterion::Ct,
+        Criterion::Qj,
+        Criterion::Qa,
+        Criterion::Qv,
+    ];
 
     /// `"cc"`, `"ct"`, …
     pub fn as_str(self) -> &'static str {
@@ -75,7 +81,11 @@ impl SymmetricTriplets {
     pub fn half_quadratic(&self, z: &[f64]) -> f64 {
         let mut s = 0.0;
         for &(r, c, v) in &self.0 {
-            s += if r == c { 0.5 * v * z[r] * z[r] } else { v * z[r] * z[c] };
+            s += if r == c {
+                0.5 * v * z[r] * z[r]
+            } else {
+                v * z[r] * z[c]
+            };
         }
         s
     }
@@ -98,7 +108,11 @@ pub fn cost_matrix(grid: &Grid, criterion: Criterion) -> SymmetricTriplets {
             let hc = grid.hc();
             // ½∫c² over one control interval = ½ hc (c_a²/3 + c_a c_b/3 + c_b²/3);
             // ½∫ċ² = ½ (c_b − c_a)²/hc.
-            let (diag, off) = if criterion == Criterion::Cc { (hc / 3.0, hc / 6.0) } else { (1.0 / hc, -1.0 / hc) };
+            let (diag, off) = if criterion == Criterion::Cc {
+                (hc / 3.0, hc / 6.0)
+            } else {
+                (1.0 / hc, -1.0 / hc)
+            };
             for k in 0..grid.nk - 1 {
                 for c in 0..grid.nc {
                     let (a, b) = (grid.c(k, c), grid.c(k + 1, c));
@@ -122,7 +136,10 @@ pub fn cost_matrix(grid: &Grid, criterion: Criterion) -> SymmetricTriplets {
             let mut local = [[0.0; 4]; 4];
             for (s, row) in local.iter_mut().enumerate() {
                 for (t, x) in row.iter_mut().enumerate() {
-                    *x = factor * slot_scale(s, h) * slot_scale(t, h) * shapes[s].integral_of_product(&shapes[t]);
+                    *x = factor
+                        * slot_scale(s, h)
+                        * slot_scale(t, h)
+                        * shapes[s].integral_of_product(&shapes[t]);
                 }
             }
             for j in 0..grid.nt {

@@ -16,11 +16,24 @@ pub trait Dynamics {
     /// `E_c[dof][control]`.
     fn actuation(&self, dof: usize, control: usize) -> f64;
     /// `ID(q, v, a)` into `out` (length N_d).
-    fn inverse_dynamics(&self, q: &[f64], v: &[f64], a: &[f64], out: &mut [f64]) -> Result<(), EvalError>;
+    fn inverse_dynamics(
+        &self,
+        q: &[f64],
+        v: &[f64],
+        a: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), EvalError>;
     /// `∂ID/∂x` into `out` (N_d × 3N_d, row-major, columns q, v, a).
     fn jacobian(&self, q: &[f64], v: &[f64], a: &[f64], out: &mut [f64]) -> Result<(), EvalError>;
     /// The Hessian of `λᵀ ID` into `out` (3N_d × 3N_d, full symmetric).
-    fn hessian(&self, q: &[f64], v: &[f64], a: &[f64], lambda: &[f64], out: &mut [f64]) -> Result<(), EvalError>;
+    fn hessian(
+        &self,
+        q: &[f64],
+        v: &[f64],
+        a: &[f64],
+        lambda: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), EvalError>;
 }
 
 /// A nonlinear function of the state at one station, `g(q^j, q̇^j)`, bounded
@@ -35,5 +48,11 @@ pub trait StationFunction {
     /// `∂g/∂(q, v)` into `out` (n_outputs × 2N_d, row-major, columns q then v).
     fn jacobian(&self, q: &[f64], v: &[f64], out: &mut [f64]) -> Result<(), EvalError>;
     /// The Hessian of `λᵀ g` into `out` (2N_d × 2N_d, full symmetric).
-    fn hessian(&self, q: &[f64], v: &[f64], lambda: &[f64], out: &mut [f64]) -> Result<(), EvalError>;
+    fn hessian(
+        &self,
+        q: &[f64],
+        v: &[f64],
+        lambda: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), EvalError>;
 }

@@ -46,7 +46,8 @@ impl<D: Dynamics> Transcription<D> {
                 z[g.q(j, i, Kind::Rate)] = v;
             }
         }
-        let (mut q, mut v, mut a, mut id) = (vec![0.0; nd], vec![0.0; nd], vec![0.0; nd], vec![0.0; nd]);
+        let (mut q, mut v, mut a, mut id) =
+            (vec![0.0; nd], vec![0.0; nd], vec![0.0; nd], vec![0.0; nd]);
         for k in 0..g.nk {
             let t = g.control_time(k);
             for i in 0..nd {
@@ -72,17 +73,22 @@ fn least_squares_controls(d: &impl Dynamics, rhs: &[f64]) -> Vec<f64> {
     let mut m = vec![0.0; nd * nd];
     for r in 0..nd {
         for s in 0..nd {
-            m[r * nd + s] = (0..nc).map(|c| e(r, c) * e(s, c)).sum::<f64>() + if r == s { 1e-9 } else { 0.0 };
+            m[r * nd + s] =
+                (0..nc).map(|c| e(r, c) * e(s, c)).sum::<f64>() + if r == s { 1e-9 } else { 0.0 };
         }
     }
     let y = solve_dense(m, rhs.to_vec(), nd);
-    (0..nc).map(|c| (0..nd).map(|i| e(i, c) * y[i]).sum()).collect()
+    (0..nc)
+        .map(|c| (0..nd).map(|i| e(i, c) * y[i]).sum())
+        .collect()
 }
 
 /// Gaussian elimination with partial pivoting on a small dense system.
 pub(crate) fn solve_dense(mut m: Vec<f64>, mut b: Vec<f64>, n: usize) -> Vec<f64> {
     for col in 0..n {
-        let piv = (col..n).max_by(|&a, &b2| m[a * n + col].abs().total_cmp(&m[b2 * n + col].abs())).unwrap_or(col);
+        let piv = (col..n)
+            .max_by(|&a, &b2| m[a * n + col].abs().total_cmp(&m[b2 * n + col].abs()))
+            .unwrap_or(col);
         if m[piv * n + col] == 0.0 {
             continue;
         }
@@ -101,7 +107,11 @@ pub(crate) fn solve_dense(mut m: Vec<f64>, mut b: Vec<f64>, n: usize) -> Vec<f64
     let mut x = vec![0.0; n];
     for r in (0..n).rev() {
         let s: f64 = (r + 1..n).map(|k| m[r * n + k] * x[k]).sum();
-        x[r] = if m[r * n + r] != 0.0 { (b[r] - s) / m[r * n + r] } else { 0.0 };
+        x[r] = if m[r * n + r] != 0.0 {
+            (b[r] - s) / m[r * n + r]
+        } else {
+            0.0
+        };
     }
     x
 }

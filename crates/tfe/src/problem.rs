@@ -75,19 +75,29 @@ impl<D: Dynamics> ProblemBuilder<D> {
     /// A problem of duration `duration` on `nt` state intervals and `nk` control stations.
     pub fn new(dynamics: D, duration: f64, nt: usize, nk: usize) -> Result<Self, ProblemError> {
         if !(duration.is_finite() && duration > 0.0) {
-            return Err(ProblemError::Invalid(format!("the duration T must be > 0 s, got {duration}")));
+            return Err(ProblemError::Invalid(format!(
+                "the duration T must be > 0 s, got {duration}"
+            )));
         }
         if nt < 1 {
             return Err(ProblemError::Invalid("N_t must be at least 1".into()));
         }
         if nk < 2 {
-            return Err(ProblemError::Invalid(format!("N_k must be at least 2 (linear controls need two stations), got {nk}")));
+            return Err(ProblemError::Invalid(format!(
+                "N_k must be at least 2 (linear controls need two stations), got {nk}"
+            )));
         }
         let (nd, nc) = (dynamics.n_dof(), dynamics.n_controls());
         if nd == 0 {
             return Err(ProblemError::Invalid("the model has no coordinates".into()));
         }
-        let grid = Grid { duration, nt, nk, nd, nc };
+        let grid = Grid {
+            duration,
+            nt,
+            nk,
+            nd,
+            nc,
+        };
         Ok(ProblemBuilder {
             dynamics,
             grid,
@@ -113,7 +123,13 @@ impl<D: Dynamics> ProblemBuilder<D> {
     }
 
     /// Prescribes `q_i` or `q̇_i` at a station.
-    pub fn fix(&mut self, station: usize, dof: usize, kind: Kind, value: f64) -> Result<&mut Self, ProblemError> {
+    pub fn fix(
+        &mut self,
+        station: usize,
+        dof: usize,
+        kind: Kind,
+        value: f64,
+    ) -> Result<&mut Self, ProblemError> {
         if station > self.grid.nt || dof >= self.grid.nd {
             return Err(ProblemError::Invalid(format!(
                 "condition at station {station} on coordinate {dof}: the grid has stations 0..={} and {} coordinates",
@@ -121,11 +137,14 @@ impl<D: Dynamics> ProblemBuilder<D> {
             )));
         }
         if !value.is_finite() {
-            return Err(ProblemError::Invalid(format!("condition value {value} is not finite")));
+            return Err(ProblemError::Invalid(format!(
+                "condition value {value} is not finite"
+            )));
         }
         let what = if kind == Kind::Value { "q" } else { "qdot" };
         let name = format!("{what}{} at station {station}", dof + 1);
-        self.fixes.push((self.grid.q(station, dof, kind), value, name));
+        self.fixes
+            .push((self.grid.q(station, dof, kind), value, name));
         Ok(self)
     }
 
@@ -136,10 +155,20 @@ impl<D: Dynamics> ProblemBuilder<D> {
         let (j, xi) = if at_end { (g.nt - 1, 1.0) } else { (0, 0.0) };
         let w = crate::basis::StateWeights::at(xi, g.h());
         for i in 0..g.nd {
-            let idx = [g.q(j, i, Kind::Value), g.q(j, i, Kind::Rate), g.q(j + 1, i, Kind::Value), g.q(j + 1, i, Kind::Rate)];
+            let idx = [
+                g.q(j, i, Kind::Value),
+                g.q(j, i, Kind::Rate),
+                g.q(j + 1, i, Kind::Value),
+                g.q(j + 1, i, Kind::Rate),
+            ];
             let terms = idx.iter().zip(w.a).map(|(&k, a)| (k, a)).collect();
             let when = if at_end { "T" } else { "0" };
-            self.equalities.push(LinearRow { name: format!("zero acceleration of q{} at t = {when}", i + 1), terms, lower: 0.0, upper: 0.0 });
+            self.equalities.push(LinearRow {
+                name: format!("zero acceleration of q{} at t = {when}", i + 1),
+                terms,
+                lower: 0.0,
+                upper: 0.0,
+            });
         }
         self
     }
@@ -147,10 +176,16 @@ impl<D: Dynamics> ProblemBuilder<D> {
     /// Adds a general linear equality or inequality row over z.
     pub fn linear_row(&mut self, row: LinearRow) -> Result<&mut Self, ProblemError> {
         if row.lower > row.upper {
-            return Err(ProblemError::Invalid(format!("{}: lower bound {} exceeds upper bound {}", row.name, row.lower, row.upper)));
+            return Err(ProblemError::Invalid(format!(
+                "{}: lower bound {} exceeds upper bound {}",
+                row.name, row.lower, row.upper
+            )));
         }
         if let Some((k, _)) = row.terms.iter().find(|(k, _)| *k >= self.grid.n_vars()) {
-            return Err(ProblemError::Invalid(format!("{}: variable index {k} out of range", row.name)));
+            return Err(ProblemError::Invalid(format!(
+                "{}: variable index {k} out of range",
+                row.name
+            )));
         }
         self.equalities.push(row);
         Ok(self)
@@ -159,23 +194,39 @@ impl<D: Dynamics> ProblemBuilder<D> {
     /// Restricts `Σ w_i q_i` to `[lower, upper]` at every station.
     pub fn restriction(&mut self, r: Restriction) -> Result<&mut Self, ProblemError> {
         if r.lower > r.upper {
-            return Err(ProblemError::Invalid(format!("restriction {}: lower bound {} exceeds upper bound {}", r.name, r.lower, r.upper)));
+            return Err(ProblemError::Invalid(format!(
+                "restriction {}: lower bound {} exceeds upper bound {}",
+                r.name, r.lower, r.upper
+            )));
         }
         if r.terms.is_empty() || r.terms.iter().any(|(i, _)| *i >= self.grid.nd) {
-            return Err(ProblemError::Invalid(format!("restriction {} names a coordinate the model does not have", r.name)));
+            return Err(ProblemError::Invalid(format!(
+                "restriction {} names a coordinate the model does not have",
+                r.name
+            )));
         }
         self.restrictions.push(r);
         Ok(self)
     }
 
     /// Bounds every control at every control station.
-    pub fn control_bounds(&mut self, lower: &[f64], upper: &[f64]) -> Result<&mut Self, ProblemError> {
+    pub fn control_bounds(
+        &mut self,
+        lower: &[f64],
+        upper: &[f64],
+    ) -> Result<&mut Self, ProblemError> {
         if lower.len() != self.grid.nc || upper.len() != self.grid.nc {
-            return Err(ProblemError::Invalid(format!("control bounds need {} values each", self.grid.nc)));
+            return Err(ProblemError::Invalid(format!(
+                "control bounds need {} values each",
+                self.grid.nc
+            )));
         }
         for (c, (l, u)) in lower.iter().zip(upper).enumerate() {
             if l > u {
-                return Err(ProblemError::Invalid(format!("control {}: lower bound {l} exceeds upper bound {u}", c + 1)));
+                return Err(ProblemError::Invalid(format!(
+                    "control {}: lower bound {l} exceeds upper bound {u}",
+                    c + 1
+                )));
             }
         }
         self.control_lower = lower.to_vec();
@@ -187,10 +238,16 @@ impl<D: Dynamics> ProblemBuilder<D> {
     pub fn station_constraint(&mut self, c: StationConstraint) -> Result<&mut Self, ProblemError> {
         let n = c.function.n_outputs();
         if c.lower.len() != n || c.upper.len() != n {
-            return Err(ProblemError::Invalid(format!("{}: bounds need {n} values each", c.name)));
+            return Err(ProblemError::Invalid(format!(
+                "{}: bounds need {n} values each",
+                c.name
+            )));
         }
         if let Some(j) = c.stations.iter().find(|&&j| j > self.grid.nt) {
-            return Err(ProblemError::Invalid(format!("{}: station {j} is beyond N_t = {}", c.name, self.grid.nt)));
+            return Err(ProblemError::Invalid(format!(
+                "{}: station {j} is beyond N_t = {}",
+                c.name, self.grid.nt
+            )));
         }
         self.station_constraints.push(c);
         Ok(self)
@@ -199,7 +256,12 @@ impl<D: Dynamics> ProblemBuilder<D> {
     /// Number of linear equality conditions N_b (prescribed values and
     /// equality rows).
     pub fn n_conditions(&self) -> usize {
-        self.fixes.len() + self.equalities.iter().filter(|r| r.lower == r.upper).count()
+        self.fixes.len()
+            + self
+                .equalities
+                .iter()
+                .filter(|r| r.lower == r.upper)
+                .count()
     }
 
     /// Checks the problem and transcribes it into an NLP.
@@ -220,7 +282,9 @@ impl<D: Dynamics> ProblemBuilder<D> {
                 nb - 2 * g.nd
             )));
         }
-        if self.weights.iter().any(|w| !w.is_finite() || *w < 0.0) || self.weights.iter().all(|w| *w == 0.0) {
+        if self.weights.iter().any(|w| !w.is_finite() || *w < 0.0)
+            || self.weights.iter().all(|w| *w == 0.0)
+        {
             return Err(ProblemError::Invalid(format!(
                 "criterion weights must be >= 0 with at least one > 0, got {:?}",
                 self.weights

@@ -69,22 +69,36 @@ impl<D: Dynamics> Transcription<D> {
         for r in &b.restrictions {
             if let [(i, w)] = r.terms[..] {
                 if w == 0.0 {
-                    return Err(ProblemError::Invalid(format!("restriction {} has a zero coefficient", r.name)));
+                    return Err(ProblemError::Invalid(format!(
+                        "restriction {} has a zero coefficient",
+                        r.name
+                    )));
                 }
-                let (lo, up) = if w > 0.0 { (r.lower / w, r.upper / w) } else { (r.upper / w, r.lower / w) };
+                let (lo, up) = if w > 0.0 {
+                    (r.lower / w, r.upper / w)
+                } else {
+                    (r.upper / w, r.lower / w)
+                };
                 for j in 0..=nt {
                     let k = g.q(j, i, Kind::Value);
                     x_lower[k] = x_lower[k].max(lo);
                     x_upper[k] = x_upper[k].min(up);
                     if x_lower[k] > x_upper[k] {
-                        return Err(ProblemError::IllPosed(format!("restriction {} contradicts another restriction", r.name)));
+                        return Err(ProblemError::IllPosed(format!(
+                            "restriction {} contradicts another restriction",
+                            r.name
+                        )));
                     }
                 }
             } else {
                 for j in 0..=nt {
                     linear_rows.push(LinearRow {
                         name: format!("restriction {} at station {j}", r.name),
-                        terms: r.terms.iter().map(|&(i, w)| (g.q(j, i, Kind::Value), w)).collect(),
+                        terms: r
+                            .terms
+                            .iter()
+                            .map(|&(i, w)| (g.q(j, i, Kind::Value), w))
+                            .collect(),
                         lower: r.lower,
                         upper: r.upper,
                     });
@@ -102,7 +116,9 @@ impl<D: Dynamics> Transcription<D> {
         for (k, value, name) in &b.fixes {
             if let Some(prev) = fixed.insert(*k, *value) {
                 if prev != *value {
-                    return Err(ProblemError::IllPosed(format!("{name} is prescribed twice, as {prev} and as {value}")));
+                    return Err(ProblemError::IllPosed(format!(
+                        "{name} is prescribed twice, as {prev} and as {value}"
+                    )));
                 }
             }
             if *value < x_lower[*k] - 1e-12 || *value > x_upper[*k] + 1e-12 {
@@ -152,26 +168,35 @@ impl<D: Dynamics> Transcription<D> {
                 gauss_points().map(|xi| {
                     let time = g.station_time(j) + xi * h;
                     let (control_interval, control_s) = g.control_interval(time);
-                    Collocation { weights: StateWeights::at(xi, h), time, control_interval, control_s }
+                    Collocation {
+                        weights: StateWeights::at(xi, h),
+                        time,
+                        control_interval,
+                        control_s,
+                    }
                 })
             })
             .collect();
         let control_cols: Vec<Vec<usize>> = (0..nd)
-            .map(|i| (0..g.nc).filter(|&c| b.dynamics.actuation(i, c) != 0.0).collect())
+            .map(|i| {
+                (0..g.nc)
+                    .filter(|&c| b.dynamics.actuation(i, c) != 0.0)
+                    .collect()
+            })
             .collect();
 
         // Jacobian structure (no duplicates by construction).
         let mut jac = Vec::new();
         for (j, pts) in points.iter().enumerate() {
             for (gp, p) in pts.iter().enumerate() {
-                for i in 0..nd {
+                for (i, cols) in control_cols.iter().enumerate() {
                     let row = (2 * j + gp) * nd + i;
                     for m in 0..nd {
                         for s in 0..4 {
                             jac.push((row, interval_var(&g, j, m, s)));
                         }
                     }
-                    for &c in &control_cols[i] {
+                    for &c in cols {
                         jac.push((row, g.c(p.control_interval, c)));
                         jac.push((row, g.c(p.control_interval + 1, c)));
                     }
@@ -190,7 +215,10 @@ impl<D: Dynamics> Transcription<D> {
             for &(k, _) in &terms {
                 jac.push((n_eq + r, k));
             }
-            merged_rows.push(LinearRow { terms, ..row.clone() });
+            merged_rows.push(LinearRow {
+                terms,
+                ..row.clone()
+            });
         }
         let mut row = n_eq + merged_rows.len();
         for &(ci, j) in &station_rows {
@@ -225,14 +253,21 @@ impl<D: Dynamics> Transcription<D> {
             }
             hess_slots.push(slots);
         }
-        let costs: Vec<SymmetricTriplets> = Criterion::ALL.iter().map(|&c| cost_matrix(&g, c)).collect();
+        let costs: Vec<SymmetricTriplets> =
+            Criterion::ALL.iter().map(|&c| cost_matrix(&g, c)).collect();
         let mut combined = SymmetricTriplets::default();
         for (w, m) in b.weights.iter().zip(&costs) {
             if *w != 0.0 {
-                combined.0.extend(m.0.iter().map(|&(r, c, v)| (r, c, w * v)));
+                combined
+                    .0
+                    .extend(m.0.iter().map(|&(r, c, v)| (r, c, w * v)));
             }
         }
-        let hess_cost = combined.0.iter().map(|&(r, c, v)| (slot(r, c, &mut hess), v)).collect();
+        let hess_cost = combined
+            .0
+            .iter()
+            .map(|&(r, c, v)| (slot(r, c, &mut hess), v))
+            .collect();
 
         let mut t = Transcription {
             dynamics: b.dynamics,
@@ -318,7 +353,12 @@ impl<D: Dynamics> Transcription<D> {
         let n_eq = self.n_equilibrium_rows();
         if r < n_eq {
             let (point, i) = (r / g.nd, r % g.nd);
-            return format!("equilibrium of q{}, interval {}, Gauss point {}", i + 1, point / 2, point % 2 + 1);
+            return format!(
+                "equilibrium of q{}, interval {}, Gauss point {}",
+                i + 1,
+                point / 2,
+                point % 2 + 1
+            );
         }
         let r = r - n_eq;
         if r < self.linear_rows.len() {
@@ -349,7 +389,10 @@ impl<D: Dynamics> Transcription<D> {
 
     /// The times of all collocation points, interval by interval.
     pub fn collocation_times(&self) -> Vec<f64> {
-        self.points.iter().flat_map(|p| p.iter().map(|c| c.time)).collect()
+        self.points
+            .iter()
+            .flat_map(|p| p.iter().map(|c| c.time))
+            .collect()
     }
 
     /// What variable `k` of z is, for diagnostics (`"q2 at station 5"`,
@@ -361,7 +404,11 @@ impl<D: Dynamics> Transcription<D> {
             return format!("c{} at control station {}", r % g.nc + 1, r / g.nc);
         }
         let (station, within) = (k / (2 * g.nd), k % (2 * g.nd));
-        let name = format!("{}{} at station {station}", if within % 2 == 0 { "q" } else { "qdot" }, within / 2 + 1);
+        let name = format!(
+            "{}{} at station {station}",
+            if within % 2 == 0 { "q" } else { "qdot" },
+            within / 2 + 1
+        );
         match self.fixed_names.contains_key(&k) {
             true => format!("{name} (prescribed)"),
             false => name,
@@ -373,7 +420,13 @@ impl<D: Dynamics> Transcription<D> {
         let g = &self.grid;
         let j = ((t / g.h()).floor().max(0.0) as usize).min(g.nt - 1);
         let w = StateWeights::at(0.5, g.h());
-        (0..g.nd).map(|m| (0..4).map(|s| w.jerk[s] * z[interval_var(g, j, m, s)]).sum()).collect()
+        (0..g.nd)
+            .map(|m| {
+                (0..4)
+                    .map(|s| w.jerk[s] * z[interval_var(g, j, m, s)])
+                    .sum()
+            })
+            .collect()
     }
 
     /// c(t) from the unknowns z.
@@ -387,7 +440,11 @@ impl<D: Dynamics> Transcription<D> {
 
 /// Index in z of local slot `s` (q^j, q̇^j, q^{j+1}, q̇^{j+1}) of coordinate m in interval j.
 pub(crate) fn interval_var(g: &Grid, j: usize, m: usize, s: usize) -> usize {
-    g.q(j + s / 2, m, if s % 2 == 0 { Kind::Value } else { Kind::Rate })
+    g.q(
+        j + s / 2,
+        m,
+        if s % 2 == 0 { Kind::Value } else { Kind::Rate },
+    )
 }
 
 /// Position of that slot inside the interval's contiguous block of 4 N_d unknowns.
@@ -395,7 +452,15 @@ pub(crate) fn local_index(nd: usize, m: usize, s: usize) -> usize {
     (s / 2) * 2 * nd + 2 * m + s % 2
 }
 
-pub(crate) fn local_state(g: &Grid, z: &[f64], j: usize, w: &StateWeights, q: &mut [f64], v: &mut [f64], a: &mut [f64]) {
+pub(crate) fn local_state(
+    g: &Grid,
+    z: &[f64],
+    j: usize,
+    w: &StateWeights,
+    q: &mut [f64],
+    v: &mut [f64],
+    a: &mut [f64],
+) {
     for m in 0..g.nd {
         let (mut qm, mut vm, mut am) = (0.0, 0.0, 0.0);
         for s in 0..4 {

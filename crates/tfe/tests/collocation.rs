@@ -11,10 +11,19 @@ fn a_double_integrator_with_cubic_motion_and_linear_force_has_zero_residuals() {
     let (m, nt) = (2.5, 8);
     let mut b = ProblemBuilder::new(DoubleIntegrator { mass: m, n: 1 }, 1.3, nt, nt + 1).unwrap();
     b.weight(Criterion::Cc, 1.0);
-    b.fix(0, 0, Kind::Value, 0.0).unwrap().fix(0, 0, Kind::Rate, 0.0).unwrap();
+    b.fix(0, 0, Kind::Value, 0.0)
+        .unwrap()
+        .fix(0, 0, Kind::Rate, 0.0)
+        .unwrap();
     let t = b.build().unwrap();
     let g = *t.grid();
-    let p = |t: f64| (0.2 - 0.4 * t + 1.1 * t * t - 0.6 * t * t * t, -0.4 + 2.2 * t - 1.8 * t * t, 2.2 - 3.6 * t);
+    let p = |t: f64| {
+        (
+            0.2 - 0.4 * t + 1.1 * t * t - 0.6 * t * t * t,
+            -0.4 + 2.2 * t - 1.8 * t * t,
+            2.2 - 3.6 * t,
+        )
+    };
     let mut z = vec![0.0; g.n_vars()];
     for j in 0..=nt {
         let (q, v, _) = p(g.station_time(j));
@@ -35,7 +44,10 @@ fn a_double_integrator_with_cubic_motion_and_linear_force_has_zero_residuals() {
 fn pendulum_end(nt: usize, duration: f64, q0: f64) -> f64 {
     let mut b = ProblemBuilder::new(Pendulum { omega2: 9.81 }, duration, nt, nt + 1).unwrap();
     b.weight(Criterion::Cc, 1.0);
-    b.fix(0, 0, Kind::Value, q0).unwrap().fix(0, 0, Kind::Rate, 0.0).unwrap();
+    b.fix(0, 0, Kind::Value, q0)
+        .unwrap()
+        .fix(0, 0, Kind::Rate, 0.0)
+        .unwrap();
     b.control_bounds(&[0.0], &[0.0]).unwrap();
     let t = b.build().unwrap();
     let g = *t.grid();
@@ -73,7 +85,9 @@ fn pendulum_end(nt: usize, duration: f64, q0: f64) -> f64 {
 
 fn solve(mut a: Vec<f64>, mut b: Vec<f64>, n: usize) -> Vec<f64> {
     for col in 0..n {
-        let p = (col..n).max_by(|&x, &y| a[x * n + col].abs().total_cmp(&a[y * n + col].abs())).unwrap();
+        let p = (col..n)
+            .max_by(|&x, &y| a[x * n + col].abs().total_cmp(&a[y * n + col].abs()))
+            .unwrap();
         for k in 0..n {
             a.swap(col * n + k, p * n + k);
         }
@@ -116,10 +130,16 @@ fn a_nonlinear_pendulum_converges_at_fourth_order() {
     // Cubic Hermite collocated at two Gauss points per interval: global error O(h⁴).
     let (duration, q0) = (1.5, 1.2);
     let exact = reference_end(duration, q0);
-    let errors: Vec<f64> = [4, 8, 16, 32].iter().map(|&nt| (pendulum_end(nt, duration, q0) - exact).abs()).collect();
+    let errors: Vec<f64> = [4, 8, 16, 32]
+        .iter()
+        .map(|&nt| (pendulum_end(nt, duration, q0) - exact).abs())
+        .collect();
     let orders: Vec<f64> = errors.windows(2).map(|w| (w[0] / w[1]).log2()).collect();
     eprintln!("errors {errors:?} observed orders {orders:?}");
     let last = orders[orders.len() - 1];
-    assert!((3.6..4.6).contains(&last), "observed order {last} (errors {errors:?})");
+    assert!(
+        (3.6..4.6).contains(&last),
+        "observed order {last} (errors {errors:?})"
+    );
     assert!(errors[3] < 1e-5);
 }

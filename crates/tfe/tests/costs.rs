@@ -19,14 +19,20 @@ fn check(nt: usize, nk: usize) {
     let mut b = ProblemBuilder::new(DoubleIntegrator { mass: 1.0, n: nd }, 0.7, nt, nk).unwrap();
     b.weight(Criterion::Cc, 1.0);
     for i in 0..nd {
-        b.fix(0, i, Kind::Value, 0.0).unwrap().fix(0, i, Kind::Rate, 0.0).unwrap();
+        b.fix(0, i, Kind::Value, 0.0)
+            .unwrap()
+            .fix(0, i, Kind::Rate, 0.0)
+            .unwrap();
     }
     let t = b.build().unwrap();
     let g = *t.grid();
     let mut rng = Lcg(nt as u64 * 31 + nk as u64);
     let z = rng.vec(g.n_vars(), 2.0);
 
-    let mut breaks: Vec<f64> = (0..=nt).map(|j| g.station_time(j)).chain((0..nk).map(|k| g.control_time(k))).collect();
+    let mut breaks: Vec<f64> = (0..=nt)
+        .map(|j| g.station_time(j))
+        .chain((0..nk).map(|k| g.control_time(k)))
+        .collect();
     breaks.sort_by(f64::total_cmp);
     breaks.dedup_by(|a, b| (*a - *b).abs() < 1e-14);
     let mut quad = [0.0; 5];
@@ -39,7 +45,9 @@ fn check(nt: usize, nk: usize) {
             let j = t.jerk_at(&z, tt);
             let c = t.controls_at(&z, tt);
             let (k, _) = g.control_interval(tt);
-            let cdot: Vec<f64> = (0..g.nc).map(|ci| (z[g.c(k + 1, ci)] - z[g.c(k, ci)]) / g.hc()).collect();
+            let cdot: Vec<f64> = (0..g.nc)
+                .map(|ci| (z[g.c(k + 1, ci)] - z[g.c(k, ci)]) / g.hc())
+                .collect();
             let sq = |x: &[f64]| 0.5 * x.iter().map(|y| y * y).sum::<f64>() * wt * half;
             quad[0] += sq(&c);
             quad[1] += sq(&cdot);
@@ -51,7 +59,12 @@ fn check(nt: usize, nk: usize) {
     let exact = t.cost_terms(&z);
     for (i, c) in Criterion::ALL.iter().enumerate() {
         let rel = (exact[i] - quad[i]).abs() / quad[i].abs();
-        assert!(rel < 1e-11, "nt {nt} nk {nk} {c}: matrix {} vs quadrature {}", exact[i], quad[i]);
+        assert!(
+            rel < 1e-11,
+            "nt {nt} nk {nk} {c}: matrix {} vs quadrature {}",
+            exact[i],
+            quad[i]
+        );
     }
 }
 

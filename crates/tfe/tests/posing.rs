@@ -8,7 +8,10 @@ fn fixed_start(nt: usize, nk: usize) -> ProblemBuilder<Coupled> {
     let mut b = ProblemBuilder::new(Coupled, 1.0, nt, nk).unwrap();
     b.weight(Criterion::Cc, 1.0);
     for i in 0..2 {
-        b.fix(0, i, Kind::Value, 0.0).unwrap().fix(0, i, Kind::Rate, 0.0).unwrap();
+        b.fix(0, i, Kind::Value, 0.0)
+            .unwrap()
+            .fix(0, i, Kind::Rate, 0.0)
+            .unwrap();
     }
     b
 }
@@ -29,9 +32,15 @@ fn too_few_free_controls_are_refused_with_the_counts() {
             b.fix(j, i, Kind::Value, 1.0).unwrap();
         }
     }
-    b.fix(8, 0, Kind::Rate, 0.0).unwrap().fix(8, 1, Kind::Rate, 0.0).unwrap();
+    b.fix(8, 0, Kind::Rate, 0.0)
+        .unwrap()
+        .fix(8, 1, Kind::Rate, 0.0)
+        .unwrap();
     let m = message(b.build());
-    assert!(m.contains("N_c N_k = 4") && m.contains("N_b − 2 N_d = 6"), "{m}");
+    assert!(
+        m.contains("N_c N_k = 4") && m.contains("N_b − 2 N_d = 6"),
+        "{m}"
+    );
 }
 
 #[test]
@@ -51,20 +60,40 @@ fn bad_sizes_and_bounds_are_refused() {
     assert!(b.control_bounds(&[1.0, 0.0], &[0.0, 1.0]).is_err());
     assert!(b.fix(5, 0, Kind::Value, 0.0).is_err());
     assert!(b
-        .restriction(Restriction { name: "r".into(), terms: vec![(7, 1.0)], lower: 0.0, upper: 1.0 })
+        .restriction(Restriction {
+            name: "r".into(),
+            terms: vec![(7, 1.0)],
+            lower: 0.0,
+            upper: 1.0
+        })
         .is_err());
 }
 
 #[test]
 fn boundary_values_outside_a_restriction_are_refused() {
     let mut b = fixed_start(4, 5);
-    b.restriction(Restriction { name: "q1 >= 0.5".into(), terms: vec![(0, 1.0)], lower: 0.5, upper: 2.0 }).unwrap();
+    b.restriction(Restriction {
+        name: "q1 >= 0.5".into(),
+        terms: vec![(0, 1.0)],
+        lower: 0.5,
+        upper: 2.0,
+    })
+    .unwrap();
     let m = message(b.build());
     assert!(m.contains("outside its restriction"), "{m}");
     let mut b = fixed_start(4, 5);
-    b.restriction(Restriction { name: "q2 - q1 >= 1".into(), terms: vec![(1, 1.0), (0, -1.0)], lower: 1.0, upper: 2.0 }).unwrap();
+    b.restriction(Restriction {
+        name: "q2 - q1 >= 1".into(),
+        terms: vec![(1, 1.0), (0, -1.0)],
+        lower: 1.0,
+        upper: 2.0,
+    })
+    .unwrap();
     let m = message(b.build());
-    assert!(m.contains("violated by the prescribed boundary values"), "{m}");
+    assert!(
+        m.contains("violated by the prescribed boundary values"),
+        "{m}"
+    );
 }
 
 #[test]
@@ -77,6 +106,9 @@ fn contradictory_conditions_are_refused() {
 #[test]
 fn a_problem_without_a_criterion_is_refused() {
     let mut b = ProblemBuilder::new(DoubleIntegrator { mass: 1.0, n: 1 }, 1.0, 4, 5).unwrap();
-    b.fix(0, 0, Kind::Value, 0.0).unwrap().fix(0, 0, Kind::Rate, 0.0).unwrap();
+    b.fix(0, 0, Kind::Value, 0.0)
+        .unwrap()
+        .fix(0, 0, Kind::Rate, 0.0)
+        .unwrap();
     assert!(message(b.build()).contains("weights"));
 }

@@ -19,15 +19,34 @@ impl Dynamics for Pendulum {
     fn actuation(&self, _: usize, _: usize) -> f64 {
         1.0
     }
-    fn inverse_dynamics(&self, q: &[f64], _v: &[f64], a: &[f64], out: &mut [f64]) -> Result<(), EvalError> {
+    fn inverse_dynamics(
+        &self,
+        q: &[f64],
+        _v: &[f64],
+        a: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), EvalError> {
         out[0] = a[0] + self.omega2 * q[0].sin();
         Ok(())
     }
-    fn jacobian(&self, q: &[f64], _v: &[f64], _a: &[f64], out: &mut [f64]) -> Result<(), EvalError> {
+    fn jacobian(
+        &self,
+        q: &[f64],
+        _v: &[f64],
+        _a: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), EvalError> {
         out.copy_from_slice(&[self.omega2 * q[0].cos(), 0.0, 1.0]);
         Ok(())
     }
-    fn hessian(&self, q: &[f64], _v: &[f64], _a: &[f64], l: &[f64], out: &mut [f64]) -> Result<(), EvalError> {
+    fn hessian(
+        &self,
+        q: &[f64],
+        _v: &[f64],
+        _a: &[f64],
+        l: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), EvalError> {
         out.fill(0.0);
         out[0] = -l[0] * self.omega2 * q[0].sin();
         Ok(())
@@ -50,20 +69,39 @@ impl Dynamics for DoubleIntegrator {
     fn actuation(&self, i: usize, c: usize) -> f64 {
         f64::from(u8::from(i == c))
     }
-    fn inverse_dynamics(&self, _q: &[f64], _v: &[f64], a: &[f64], out: &mut [f64]) -> Result<(), EvalError> {
+    fn inverse_dynamics(
+        &self,
+        _q: &[f64],
+        _v: &[f64],
+        a: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), EvalError> {
         for (o, ai) in out.iter_mut().zip(a) {
             *o = self.mass * ai;
         }
         Ok(())
     }
-    fn jacobian(&self, _q: &[f64], _v: &[f64], _a: &[f64], out: &mut [f64]) -> Result<(), EvalError> {
+    fn jacobian(
+        &self,
+        _q: &[f64],
+        _v: &[f64],
+        _a: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), EvalError> {
         out.fill(0.0);
         for i in 0..self.n {
             out[i * 3 * self.n + 2 * self.n + i] = self.mass;
         }
         Ok(())
     }
-    fn hessian(&self, _q: &[f64], _v: &[f64], _a: &[f64], _l: &[f64], out: &mut [f64]) -> Result<(), EvalError> {
+    fn hessian(
+        &self,
+        _q: &[f64],
+        _v: &[f64],
+        _a: &[f64],
+        _l: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), EvalError> {
         out.fill(0.0);
         Ok(())
     }
@@ -84,18 +122,38 @@ impl Dynamics for Coupled {
     fn actuation(&self, i: usize, c: usize) -> f64 {
         [[1.0, 0.5], [0.0, 1.0]][i][c]
     }
-    fn inverse_dynamics(&self, q: &[f64], v: &[f64], a: &[f64], out: &mut [f64]) -> Result<(), EvalError> {
+    fn inverse_dynamics(
+        &self,
+        q: &[f64],
+        v: &[f64],
+        a: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), EvalError> {
         out[0] = a[0] + 0.5 * q[1].cos() * a[1] + q[0].sin() * v[1] * v[1];
         out[1] = 0.5 * q[1].cos() * a[0] + a[1] + q[0] * v[0];
         Ok(())
     }
     fn jacobian(&self, q: &[f64], v: &[f64], a: &[f64], out: &mut [f64]) -> Result<(), EvalError> {
         let (s0, c0, s1, c1) = (q[0].sin(), q[0].cos(), q[1].sin(), q[1].cos());
-        out[..6].copy_from_slice(&[c0 * v[1] * v[1], -0.5 * s1 * a[1], 0.0, 2.0 * s0 * v[1], 1.0, 0.5 * c1]);
+        out[..6].copy_from_slice(&[
+            c0 * v[1] * v[1],
+            -0.5 * s1 * a[1],
+            0.0,
+            2.0 * s0 * v[1],
+            1.0,
+            0.5 * c1,
+        ]);
         out[6..].copy_from_slice(&[v[0], -0.5 * s1 * a[0], q[0], 0.0, 0.5 * c1, 1.0]);
         Ok(())
     }
-    fn hessian(&self, q: &[f64], v: &[f64], a: &[f64], l: &[f64], out: &mut [f64]) -> Result<(), EvalError> {
+    fn hessian(
+        &self,
+        q: &[f64],
+        v: &[f64],
+        a: &[f64],
+        l: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), EvalError> {
         let (s0, c0, s1, c1) = (q[0].sin(), q[0].cos(), q[1].sin(), q[1].cos());
         out.fill(0.0);
         let mut set = |r: usize, c: usize, x: f64| {
@@ -150,7 +208,10 @@ impl StationFunction for Probe {
 pub struct Lcg(pub u64);
 impl Lcg {
     pub fn next(&mut self) -> f64 {
-        self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         ((self.0 >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
     }
     pub fn vec(&mut self, n: usize, scale: f64) -> Vec<f64> {

@@ -1,0 +1,70 @@
+//! The bench's `--json` output is an interface: its field names are checked here.
+
+#[test]
+fn json_has_the_documented_fields() {
+    let path = std::env::temp_dir().join(format!("bench-{}.json", std::process::id()));
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_bench"))
+        .args([
+            "--backend",
+            "ipopt",
+            "--model",
+            "arm_sagittal",
+            "--criterion",
+            "all",
+            "--json",
+        ])
+        .arg(&path)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("cost terms of each solution") && text.contains("colinearity gamma_ij"),
+        "{text}"
+    );
+    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();
+    let runs = v["runs"].as_array().unwrap();
+    assert_eq!(
+        runs.len(),
+        6,
+        "five criteria and the zero-acceleration variant"
+    );
+    for key in [
+        "model",
+        "criterion",
+        "backend",
+        "T",
+        "nt",
+        "nk",
+        "n_vars",
+        "n_constraints",
+        "status",
+        "raw_status",
+        "iterations",
+        "wall_s",
+        "callback_s",
+        "objective",
+        "max_violation",
+        "costs",
+        "force_norm",
+        "outputs",
+        "Q",
+        "C",
+    ] {
+        assert!(runs[0].get(key).is_some(), "missing {key}");
+    }
+    assert_eq!(runs[0]["model"], "arm_sagittal");
+    assert_eq!(runs[0]["n_vars"], 198);
+    assert_eq!(runs[0]["Q"].as_array().unwrap().len(), 132);
+    assert_eq!(runs[0]["C"].as_array().unwrap().len(), 66);
+    assert_eq!(runs[5]["variant"], "zero_end_acc");
+    assert_eq!(runs[5]["status"], "infeasible");
+    let col = &v["colinearity"][0];
+    assert_eq!(col["criteria"].as_array().unwrap().len(), 5);
+    assert_eq!(col["matrix"].as_array().unwrap().len(), 5);
+    std::fs::remove_file(&path).ok();
+}

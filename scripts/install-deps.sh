@@ -1,0 +1,33 @@
+#!/usr/bin/env bash
+# Installs the Debian packages optcon needs, only those that are missing.
+# Used by `make bench`, `make test` and CI. Works as root or through sudo.
+set -euo pipefail
+
+PACKAGES=(build-essential pkg-config libclang-dev coinor-libipopt-dev libnlopt-dev libsuitesparse-dev)
+
+missing=()
+for p in "${PACKAGES[@]}"; do
+    if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+        missing+=("$p")
+    fi
+done
+
+if ((${#missing[@]})); then
+    echo "installing missing Debian packages: ${missing[*]}"
+    if [[ $(id -u) -eq 0 ]]; then
+        SUDO=()
+    elif command -v sudo >/dev/null; then
+        SUDO=(sudo)
+    else
+        echo "error: not root and no sudo; install as root: apt-get install ${missing[*]}" >&2
+        exit 1
+    fi
+    export DEBIAN_FRONTEND=noninteractive
+    "${SUDO[@]}" apt-get update -qq
+    "${SUDO[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi
+
+if ! command -v cargo >/dev/null; then
+    echo "error: cargo not found. optcon needs a Rust toolchain >= 1.85 (rustup's stable)." >&2
+    exit 1
+fi

@@ -1,0 +1,113 @@
+//! The `optcon` command line: solve writes its files; check reports errors
+//! with file, line and field.
+
+use std::process::Command;
+
+fn optcon() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_optcon"))
+}
+
+#[test]
+fn check_accepts_the_shipped_arm() {
+    let out = optcon()
+        .args(["check", "models/arm_sagittal.toml"])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("198 variables, 128 constraints"), "{text}");
+}
+
+#[test]
+fn check_names_file_line_and_field_of_an_error() {
+    let dir = std::env::temp_dir().join(format!("optcon-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let bad = dir.join("bad.toml");
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/models/arm_sagittal.toml"
+    ))
+    .unwrap();
+    std::fs::write(&bad, text.replace("length = 0.32", "length = -0.32")).unwrap();
+    let out = optcon()
+        .args(["check", bad.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("bad.toml:") && err.contains("segment[1].length"),
+        "{err}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[cfg(feature = "ipopt")]
+#[test]
+fn solve_writes_json_and_csv() {
+    let dir = std::env::temp_dir().join(format!("optcon-solve-{}", std::process::id()));
+    let out = optcon()
+        .args([
+            "solve",
+            "models/arm_sagittal.toml",
+            "--criterion",
+            "cc",
+            "--backend",
+            "ipopt",
+            "--out",
+        ])
+        .arg(&dir)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let json: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("solution.json")).unwrap()).unwrap();
+    assert_eq!(json["run"]["status"], "solved");
+    assert!(json["versions"].as_str().unwrap().contains("MUMPS"));
+    let tr = &json["trajectory"];
+    assert_eq!(tr["time"].as_array().unwrap().len(), 33);
+    assert_eq!(tr["qddot"].as_array().unwrap().len(), 33);
+    assert_eq!(tr["c"].as_array().unwrap().len(), 33);
+    for key in ["cc", "ct", "qj", "qa", "qv"] {
+        assert!(json["run"]["costs"][key].as_f64().unwrap() > 0.0);
+    }
+    let states = std::fs::read_to_string(dir.join("states.csv")).unwrap();
+    assert_eq!(states.lines().count(), 34);
+    assert!(states.starts_with("time [s],elbow q [rad]"));
+    let controls = std::fs::read_to_string(dir.join("controls.csv")).unwrap();
+    assert!(controls
+        .lines()
+        .next()
+        .unwrap()
+        .contains("shoulder_torque [N m]"));
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn unknown_backend_and_criterion_are_errors() {
+    let out = optcon()
+        .args([
+            "solve",
+            "models/arm_sagittal.toml",
+            "--criterion",
+            "xx",
+            "--out",
+            "/nonexistent",
+        ])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("unknown criterion"));
+}
