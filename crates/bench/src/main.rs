@@ -78,8 +78,17 @@ fn model_paths(names: &[String]) -> Result<Vec<PathBuf>> {
     Ok(paths)
 }
 
-fn main() -> Result<()> {
-    let args = Args::parse();
+fn main() -> std::process::ExitCode {
+    match run(Args::parse()) {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            std::process::ExitCode::from(2)
+        }
+    }
+}
+
+fn run(args: Args) -> Result<()> {
     let backends = parse_backends(&args.backend).map_err(anyhow::Error::msg)?;
     let only: Option<Criterion> = match args.criterion.as_str() {
         "all" => None,
