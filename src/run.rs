@@ -6,7 +6,7 @@ use crate::model::{transcribe, GridOverride, ModelDynamics};
 use crate::Error;
 use mechanics::file::Variant;
 use mechanics::ModelFile;
-use nlp::{Nlp, Options, Solution, StatusKind};
+use nlp::{Nlp, Options, Solution};
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::time::Instant;
@@ -279,23 +279,4 @@ impl Run {
     pub fn succeeded(&self) -> bool {
         matches!(self.status.as_str(), "solved" | "acceptable")
     }
-}
-
-/// The kind of a run's status.
-pub fn status_kind(run: &Run) -> Option<StatusKind> {
-    use StatusKind::*;
-    [
-        Solved,
-        Acceptable,
-        Infeasible,
-        IterationLimit,
-        TimeLimit,
-        Diverging,
-        Numerical,
-        EvaluationError,
-        UserStop,
-        Other,
-    ]
-    .into_iter()
-    .find(|k| k.as_str() == run.status)
 }

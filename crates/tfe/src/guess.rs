@@ -83,8 +83,9 @@ fn least_squares_controls(d: &impl Dynamics, rhs: &[f64]) -> Vec<f64> {
         .collect()
 }
 
-/// Gaussian elimination with partial pivoting on a small dense system.
-pub(crate) fn solve_dense(mut m: Vec<f64>, mut b: Vec<f64>, n: usize) -> Vec<f64> {
+/// Solves a small dense system `m x = b` (row-major `n × n`) by Gaussian
+/// elimination with partial pivoting; a zero pivot leaves that unknown at 0.
+pub fn solve_dense(mut m: Vec<f64>, mut b: Vec<f64>, n: usize) -> Vec<f64> {
     for col in 0..n {
         let piv = (col..n)
             .max_by(|&a, &b2| m[a * n + col].abs().total_cmp(&m[b2 * n + col].abs()))

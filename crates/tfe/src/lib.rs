@@ -31,5 +31,6 @@ pub mod transcription;
 pub use costs::Criterion;
 pub use dynamics::{Dynamics, StationFunction};
 pub use grid::{Grid, Kind};
+pub use guess::solve_dense;
 pub use problem::{LinearRow, ProblemBuilder, ProblemError, Restriction, StationConstraint};
 pub use transcription::Transcription;

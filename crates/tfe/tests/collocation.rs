@@ -75,37 +75,12 @@ fn pendulum_end(nt: usize, duration: f64, q0: f64) -> f64 {
                 dense[row * m + c] += v;
             }
         }
-        let dx = solve(dense, r, m);
+        let dx = tfe::solve_dense(dense, r, m);
         for (c, &f) in free.iter().enumerate() {
             z[f] -= dx[c];
         }
     }
     z[g.q(nt, 0, Kind::Value)]
-}
-
-fn solve(mut a: Vec<f64>, mut b: Vec<f64>, n: usize) -> Vec<f64> {
-    for col in 0..n {
-        let p = (col..n)
-            .max_by(|&x, &y| a[x * n + col].abs().total_cmp(&a[y * n + col].abs()))
-            .unwrap();
-        for k in 0..n {
-            a.swap(col * n + k, p * n + k);
-        }
-        b.swap(col, p);
-        for r in col + 1..n {
-            let f = a[r * n + col] / a[col * n + col];
-            for k in col..n {
-                a[r * n + k] -= f * a[col * n + k];
-            }
-            b[r] -= f * b[col];
-        }
-    }
-    let mut x = vec![0.0; n];
-    for r in (0..n).rev() {
-        let s: f64 = (r + 1..n).map(|k| a[r * n + k] * x[k]).sum();
-        x[r] = (b[r] - s) / a[r * n + r];
-    }
-    x
 }
 
 /// q(T) of the pendulum by classical Runge–Kutta with a tiny step.
