@@ -237,3 +237,62 @@ mod tests {
         assert!((hxx.e12 - fxx).abs() < 1e-13);
     }
 }
+
+/// A vector function written once for any scalar, so that its derivatives
+/// come from duals.
+pub trait VectorFunction {
+    /// Number of inputs.
+    fn n_inputs(&self) -> usize;
+    /// Number of outputs.
+    fn n_outputs(&self) -> usize;
+    /// `out = f(x)`.
+    fn eval<T: Real>(&self, x: &[T], out: &mut [T]);
+}
+
+/// `∂f/∂x` into `out` (`n_outputs × n_inputs`, row-major): one dual
+/// evaluation per input.
+pub fn jacobian<F: VectorFunction>(f: &F, x: &[f64], out: &mut [f64]) {
+    let (n, m) = (f.n_inputs(), f.n_outputs());
+    let mut xs: Vec<Dual> = x.iter().map(|&v| Dual::cst(v)).collect();
+    let mut y = vec![Dual::default(); m];
+    for col in 0..n {
+        xs[col].eps = 1.0;
+        f.eval(&xs, &mut y);
+        xs[col].eps = 0.0;
+        for (row, o) in y.iter().enumerate() {
+            out[row * n + col] = o.eps;
+        }
+    }
+}
+
+/// The Hessian of `λᵀ f(x)` into `out` (`n_inputs²`, full symmetric): one
+/// hyper-dual evaluation per pair `(r, c)`, `c <= r`, for which
+/// `needed(r, c)` holds; the other entries are set to zero (use it to skip
+/// blocks known to vanish).
+pub fn weighted_hessian<F: VectorFunction>(
+    f: &F,
+    x: &[f64],
+    lambda: &[f64],
+    needed: impl Fn(usize, usize) -> bool,
+    out: &mut [f64],
+) {
+    let (n, m) = (f.n_inputs(), f.n_outputs());
+    out[..n * n].fill(0.0);
+    let mut xs: Vec<HyperDual> = x.iter().map(|&v| HyperDual::cst(v)).collect();
+    let mut y = vec![HyperDual::default(); m];
+    for r in 0..n {
+        for c in 0..=r {
+            if !needed(r, c) {
+                continue;
+            }
+            xs[r].e1 = 1.0;
+            xs[c].e2 = 1.0;
+            f.eval(&xs, &mut y);
+            xs[r].e1 = 0.0;
+            xs[c].e2 = 0.0;
+            let value: f64 = y.iter().zip(lambda).map(|(o, l)| o.e12 * l).sum();
+            out[r * n + c] = value;
+            out[c * n + r] = value;
+        }
+    }
+}

@@ -257,21 +257,70 @@ impl Chain {
         }
     }
 
-    /// The force the base pin exerts on the chain (world axes, N): the sum of
-    /// `m (r̈ − g)` over all bodies minus the applied point forces.
-    pub fn base_reaction<T: Real>(&self, q: &[T], v: &[T], a: &[T]) -> [T; 2] {
+    /// The force that the proximal joint of `segment` exerts on it, holding
+    /// that segment and everything beyond it (world axes, N): the sum of
+    /// `m (r̈ − g)` over those bodies minus the applied point forces on them.
+    /// `segment = 0` is the base pin's reaction on the whole chain.
+    pub fn joint_reaction<T: Real>(&self, segment: usize, q: &[T], v: &[T], a: &[T]) -> [T; 2] {
         let kin = self.kinematics(q, v, a);
         let mut total = [T::cst(0.0), T::cst(0.0)];
         for (at, m) in self.bodies() {
+            if at.segment < segment || m == 0.0 {
+                continue;
+            }
             let (_, _, acc) = Self::point_motion(&kin, &at);
             total[0] = total[0] + (acc[0] - T::cst(self.gravity[0])) * m;
             total[1] = total[1] + (acc[1] - T::cst(self.gravity[1])) * m;
         }
-        for pf in &self.point_forces {
+        for pf in self.point_forces.iter().filter(|p| p.at.segment >= segment) {
             total[0] = total[0] - T::cst(pf.force[0]);
             total[1] = total[1] - T::cst(pf.force[1]);
         }
         total
+    }
+
+    /// The base pin's reaction on the chain, [`Chain::joint_reaction`] of segment 0.
+    pub fn base_reaction<T: Real>(&self, q: &[T], v: &[T], a: &[T]) -> [T; 2] {
+        self.joint_reaction(0, q, v, a)
+    }
+
+    /// Kinetic plus potential energy (gravity and the constant point forces), J.
+    pub fn energy(&self, q: &[f64], v: &[f64]) -> f64 {
+        let zeros = vec![0.0; q.len()];
+        let kin = self.kinematics(q, v, &zeros);
+        let mut e = 0.0;
+        for (k, seg) in self.segments.iter().enumerate() {
+            e += 0.5 * seg.inertia * kin.rate[k] * kin.rate[k];
+        }
+        for (at, m) in self.bodies() {
+            let (pos, vel, _) = Self::point_motion(&kin, &at);
+            e += 0.5 * m * (vel[0] * vel[0] + vel[1] * vel[1])
+                - m * (pos[0] * self.gravity[0] + pos[1] * self.gravity[1]);
+        }
+        for pf in &self.point_forces {
+            let (pos, _, _) = Self::point_motion(&kin, &pf.at);
+            e -= pos[0] * pf.force[0] + pos[1] * pf.force[1];
+        }
+        e
+    }
+
+    /// Relative joint angles `φ_k = θ_k − θ_{k−1}` (`θ_0` alone for the base), rad.
+    pub fn joint_angles(&self, q: &[f64]) -> Vec<f64> {
+        let theta = self.segment_angles(q);
+        (0..theta.len())
+            .map(|k| {
+                if k == 0 {
+                    theta[0]
+                } else {
+                    theta[k] - theta[k - 1]
+                }
+            })
+            .collect()
+    }
+
+    /// Absolute segment angles θ = A q + θ₀, rad.
+    pub fn segment_angles(&self, q: &[f64]) -> Vec<f64> {
+        self.map_angles(q, true)
     }
 
     /// The Lagrangian `T − V` (kinetic minus potential energy of gravity and

@@ -1,33 +1,98 @@
-//! Exact first and second derivatives of the inverse dynamics by dual numbers.
+//! Exact first and second derivatives of the chain's functions by dual
+//! numbers: inverse dynamics, joint reactions and named-point positions.
 //!
-//! The local variables are `x = (q, v, a)`, `3 N_d` of them. The Jacobian is
-//! `N_d × 3N_d` (row-major, columns in the order q, v, a); the Hessian is the
-//! full symmetric `3N_d × 3N_d` matrix of `λᵀ ID(x)`.
-//!
-//! The inverse dynamics have the form `M(q) a + f(q, v) − p(q)`: linear in
-//! `a`, with no `v`–`a` coupling, so the `(a, a)` and `(v, a)` blocks of the
-//! Hessian vanish identically and are not evaluated.
+//! For the inverse dynamics the local variables are `x = (q, v, a)`, `3 N_d`
+//! of them; the Jacobian is `N_d × 3N_d` (row-major, columns q, v, a) and the
+//! Hessian the full symmetric `3N_d × 3N_d` matrix of `λᵀ ID(x)`. The
+//! inverse dynamics have the form `M(q) a + f(q, v) − p(q)`: linear in `a`,
+//! with no `v`–`a` coupling, so the `(a, a)` and `(v, a)` blocks vanish
+//! identically and are not evaluated. Joint reactions have the same form.
 
-use crate::ad::{Dual, HyperDual, Real};
+use crate::ad::{jacobian, weighted_hessian, Real, VectorFunction};
 use crate::Chain;
 
-fn seeded<T: Real>(x: &[f64], seed: impl Fn(usize, f64) -> T) -> Vec<T> {
-    x.iter().enumerate().map(|(i, &xi)| seed(i, xi)).collect()
+/// `(q, v, a) ↦ ID(q, v, a)`.
+struct InverseDynamics<'a>(&'a Chain);
+
+impl VectorFunction for InverseDynamics<'_> {
+    fn n_inputs(&self) -> usize {
+        3 * self.0.n_dof()
+    }
+    fn n_outputs(&self) -> usize {
+        self.0.n_dof()
+    }
+    fn eval<T: Real>(&self, x: &[T], out: &mut [T]) {
+        let nd = self.0.n_dof();
+        self.0
+            .inverse_dynamics(&x[..nd], &x[nd..2 * nd], &x[2 * nd..], out);
+    }
+}
+
+/// `(q, v, a) ↦` the reaction force at the proximal joint of a segment.
+pub struct JointReaction<'a> {
+    /// The chain.
+    pub chain: &'a Chain,
+    /// The segment whose proximal joint carries the reaction.
+    pub segment: usize,
+    /// Which components: 0 = x, 1 = y.
+    pub components: Vec<usize>,
+}
+
+impl VectorFunction for JointReaction<'_> {
+    fn n_inputs(&self) -> usize {
+        3 * self.chain.n_dof()
+    }
+    fn n_outputs(&self) -> usize {
+        self.components.len()
+    }
+    fn eval<T: Real>(&self, x: &[T], out: &mut [T]) {
+        let nd = self.chain.n_dof();
+        let r = self
+            .chain
+            .joint_reaction(self.segment, &x[..nd], &x[nd..2 * nd], &x[2 * nd..]);
+        for (o, &c) in out.iter_mut().zip(&self.components) {
+            *o = r[c];
+        }
+    }
+}
+
+/// `(q, v) ↦` chosen components of a named point's position.
+pub struct PointPosition<'a> {
+    /// The chain.
+    pub chain: &'a Chain,
+    /// Index of the named point.
+    pub point: usize,
+    /// Which components: 0 = x, 1 = y.
+    pub components: Vec<usize>,
+}
+
+impl VectorFunction for PointPosition<'_> {
+    fn n_inputs(&self) -> usize {
+        2 * self.chain.n_dof()
+    }
+    fn n_outputs(&self) -> usize {
+        self.components.len()
+    }
+    fn eval<T: Real>(&self, x: &[T], out: &mut [T]) {
+        let nd = self.chain.n_dof();
+        let (p, _) = self.chain.point_state(self.point, &x[..nd], &x[nd..]);
+        for (o, &c) in out.iter_mut().zip(&self.components) {
+            *o = p[c];
+        }
+    }
+}
+
+/// Pairs `(r, c)`, `c <= r`, of `(q, v, a)` that can have a non-zero second
+/// derivative for functions of the form `M(q) a + f(q, v)`.
+pub fn dynamics_pairs(nd: usize) -> impl Fn(usize, usize) -> bool {
+    move |r, c| r < 2 * nd || c < nd
 }
 
 impl Chain {
     /// `∂ID/∂(q, v, a)` into `jac` (`N_d × 3N_d`, row-major).
     pub fn inverse_dynamics_jacobian(&self, q: &[f64], v: &[f64], a: &[f64], jac: &mut [f64]) {
-        let nd = self.n_dof();
         let x: Vec<f64> = q.iter().chain(v).chain(a).copied().collect();
-        let mut out = vec![Dual::default(); nd];
-        for col in 0..3 * nd {
-            let xs = seeded(&x, |i, xi| Dual::new(xi, if i == col { 1.0 } else { 0.0 }));
-            self.inverse_dynamics(&xs[..nd], &xs[nd..2 * nd], &xs[2 * nd..], &mut out);
-            for (row, o) in out.iter().enumerate() {
-                jac[row * 3 * nd + col] = o.eps;
-            }
-        }
+        jacobian(&InverseDynamics(self), &x, jac);
     }
 
     /// The Hessian of `λᵀ ID(q, v, a)` into `hess` (`3N_d × 3N_d`, full, symmetric).
@@ -39,27 +104,13 @@ impl Chain {
         lambda: &[f64],
         hess: &mut [f64],
     ) {
-        let nd = self.n_dof();
-        let nx = 3 * nd;
         let x: Vec<f64> = q.iter().chain(v).chain(a).copied().collect();
-        hess[..nx * nx].fill(0.0);
-        let mut out = vec![HyperDual::default(); nd];
-        // Blocks that can be non-zero: (q,q), (v,q), (v,v), (a,q); row >= col.
-        for r in 0..nx {
-            let cols = if r < 2 * nd { 0..=r } else { 0..=nd - 1 };
-            for c in cols {
-                let xs = seeded(&x, |i, xi| {
-                    HyperDual::new(
-                        xi,
-                        if i == r { 1.0 } else { 0.0 },
-                        if i == c { 1.0 } else { 0.0 },
-                    )
-                });
-                self.inverse_dynamics(&xs[..nd], &xs[nd..2 * nd], &xs[2 * nd..], &mut out);
-                let value: f64 = out.iter().zip(lambda).map(|(o, l)| o.e12 * l).sum();
-                hess[r * nx + c] = value;
-                hess[c * nx + r] = value;
-            }
-        }
+        weighted_hessian(
+            &InverseDynamics(self),
+            &x,
+            lambda,
+            dynamics_pairs(self.n_dof()),
+            hess,
+        );
     }
 }

@@ -17,7 +17,7 @@
 pub mod actuation;
 pub mod ad;
 mod chain;
-mod derivatives;
+pub mod derivatives;
 pub mod expr;
 pub mod file;
 

@@ -1,6 +1,7 @@
 //! Evaluation of the NLP, element by element: one kernel per collocation
 //! point, scattered into the global arrays like a finite-element assembly.
 
+use crate::basis::StateWeights;
 use crate::dynamics::Dynamics;
 use crate::grid::Kind;
 use crate::transcription::{controls, local_index, local_state, Transcription};
@@ -103,6 +104,16 @@ impl<D: Dynamics> Nlp for Transcription<D> {
             f.eval(&q, &v, &mut out[row..row + n])?;
             row += n;
         }
+        for c in &self.collocation_constraints {
+            let n = c.function.n_outputs();
+            for (j, pts) in self.points.iter().enumerate() {
+                for p in pts {
+                    local_state(g, z, j, &p.weights, &mut l.q, &mut l.v, &mut l.a);
+                    c.function.eval(&l.q, &l.v, &l.a, &mut out[row..row + n])?;
+                    row += n;
+                }
+            }
+        }
         EvalError::check_finite("constraints", out)
     }
 
@@ -162,6 +173,28 @@ impl<D: Dynamics> Nlp for Transcription<D> {
                 }
             }
         }
+        for c in &self.collocation_constraints {
+            let n = c.function.n_outputs();
+            let mut jc = vec![0.0; n * nx];
+            for (j, pts) in self.points.iter().enumerate() {
+                for p in pts {
+                    local_state(g, z, j, &p.weights, &mut l.q, &mut l.v, &mut l.a);
+                    c.function.jacobian(&l.q, &l.v, &l.a, &mut jc)?;
+                    let w = &p.weights;
+                    for k in 0..n {
+                        let row = &jc[k * nx..(k + 1) * nx];
+                        for m in 0..nd {
+                            for s in 0..4 {
+                                values[pos] = row[m] * w.q[s]
+                                    + row[nd + m] * w.v[s]
+                                    + row[2 * nd + m] * w.a[s];
+                                pos += 1;
+                            }
+                        }
+                    }
+                }
+            }
+        }
         debug_assert_eq!(pos, values.len());
         EvalError::check_finite("constraint Jacobian", values)
     }
@@ -194,29 +227,7 @@ impl<D: Dynamics> Nlp for Transcription<D> {
                 }
                 local_state(g, z, j, &p.weights, &mut l.q, &mut l.v, &mut l.a);
                 self.dynamics.hessian(&l.q, &l.v, &l.a, lam, &mut hx)?;
-                let w = &p.weights;
-                let wx = [&w.q, &w.v, &w.a];
-                for m in 0..nd {
-                    for s in 0..4 {
-                        let r = local_index(nd, m, s);
-                        for pp in 0..nd {
-                            for t in 0..4 {
-                                let c = local_index(nd, pp, t);
-                                if c > r {
-                                    continue;
-                                }
-                                let mut sum = 0.0;
-                                for (x, wxs) in wx.iter().enumerate() {
-                                    for (y, wyt) in wx.iter().enumerate() {
-                                        sum +=
-                                            wxs[s] * wyt[t] * hx[(x * nd + m) * nx + y * nd + pp];
-                                    }
-                                }
-                                values[slots[r * nl + c]] += sum;
-                            }
-                        }
-                    }
-                }
+                scatter_point_hessian(nd, &hx, &p.weights, slots, values);
             }
         }
         let n2 = 2 * nd;
@@ -239,11 +250,61 @@ impl<D: Dynamics> Nlp for Transcription<D> {
                 }
             }
         }
+        for c in &self.collocation_constraints {
+            let n = c.function.n_outputs();
+            for (j, pts) in self.points.iter().enumerate() {
+                for p in pts {
+                    let lam = &lambda[row..row + n];
+                    row += n;
+                    if lam.iter().all(|x| *x == 0.0) {
+                        continue;
+                    }
+                    local_state(g, z, j, &p.weights, &mut l.q, &mut l.v, &mut l.a);
+                    c.function.hessian(&l.q, &l.v, &l.a, lam, &mut hx)?;
+                    scatter_point_hessian(nd, &hx, &p.weights, &self.hess_slots[j], values);
+                }
+            }
+        }
         if obj_factor != 0.0 {
             for &(slot, v) in &self.hess_cost {
                 values[slot] += obj_factor * v;
             }
         }
         EvalError::check_finite("Hessian of the Lagrangian", values)
+    }
+}
+
+/// Adds a collocation point's Hessian in `(q, v, a)` (`hx`, 3N_d square) to
+/// its interval's block of the global Hessian: with `x_X,m = Σ_s W_X[s] u_{m,s}`,
+/// `∂²/∂u_{m,s}∂u_{p,t} = Σ_{X,Y} W_X[s] W_Y[t] hx[X m][Y p]`.
+fn scatter_point_hessian(
+    nd: usize,
+    hx: &[f64],
+    w: &StateWeights,
+    slots: &[usize],
+    values: &mut [f64],
+) {
+    let nx = 3 * nd;
+    let nl = 4 * nd;
+    let wx = [&w.q, &w.v, &w.a];
+    for m in 0..nd {
+        for s in 0..4 {
+            let r = local_index(nd, m, s);
+            for pp in 0..nd {
+                for t in 0..4 {
+                    let c = local_index(nd, pp, t);
+                    if c > r {
+                        continue;
+                    }
+                    let mut sum = 0.0;
+                    for (x, wxs) in wx.iter().enumerate() {
+                        for (y, wyt) in wx.iter().enumerate() {
+                            sum += wxs[s] * wyt[t] * hx[(x * nd + m) * nx + y * nd + pp];
+                        }
+                    }
+                    values[slots[r * nl + c]] += sum;
+                }
+            }
+        }
     }
 }

@@ -56,3 +56,27 @@ pub trait StationFunction {
         out: &mut [f64],
     ) -> Result<(), EvalError>;
 }
+
+/// A nonlinear function of the local state at a collocation point,
+/// `g(q, v, a)`, bounded at every Gauss point (a joint reaction kept
+/// compressive, say). Its accelerations are the same as those of the
+/// collocated equilibrium.
+pub trait CollocationFunction {
+    /// Number of outputs.
+    fn n_outputs(&self) -> usize;
+    /// A name for output `k`, for diagnostics.
+    fn output_name(&self, k: usize) -> String;
+    /// `g(q, v, a)` into `out`.
+    fn eval(&self, q: &[f64], v: &[f64], a: &[f64], out: &mut [f64]) -> Result<(), EvalError>;
+    /// `∂g/∂(q, v, a)` into `out` (n_outputs × 3N_d, row-major).
+    fn jacobian(&self, q: &[f64], v: &[f64], a: &[f64], out: &mut [f64]) -> Result<(), EvalError>;
+    /// The Hessian of `λᵀ g` into `out` (3N_d × 3N_d, full symmetric).
+    fn hessian(
+        &self,
+        q: &[f64],
+        v: &[f64],
+        a: &[f64],
+        lambda: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), EvalError>;
+}

@@ -29,8 +29,10 @@ pub mod problem;
 pub mod transcription;
 
 pub use costs::Criterion;
-pub use dynamics::{Dynamics, StationFunction};
+pub use dynamics::{CollocationFunction, Dynamics, StationFunction};
 pub use grid::{Grid, Kind};
 pub use guess::solve_dense;
-pub use problem::{LinearRow, ProblemBuilder, ProblemError, Restriction, StationConstraint};
+pub use problem::{
+    CollocationConstraint, LinearRow, ProblemBuilder, ProblemError, Restriction, StationConstraint,
+};
 pub use transcription::Transcription;

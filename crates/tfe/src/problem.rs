@@ -3,7 +3,7 @@
 //! anything is solved.
 
 use crate::costs::Criterion;
-use crate::dynamics::{Dynamics, StationFunction};
+use crate::dynamics::{CollocationFunction, Dynamics, StationFunction};
 use crate::grid::{Grid, Kind};
 use crate::transcription::Transcription;
 
@@ -45,6 +45,18 @@ pub struct StationConstraint {
     pub upper: Vec<f64>,
 }
 
+/// A bounded nonlinear function of `(q, v, a)` applied at every collocation point.
+pub struct CollocationConstraint {
+    /// Readable name (`"toe reaction y >= 0"`).
+    pub name: String,
+    /// The function.
+    pub function: Box<dyn CollocationFunction + Send + Sync>,
+    /// Lower bound per output.
+    pub lower: Vec<f64>,
+    /// Upper bound per output.
+    pub upper: Vec<f64>,
+}
+
 /// A state restriction `lower <= Σ w_i q_i <= upper`, applied at every station.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Restriction {
@@ -69,6 +81,7 @@ pub struct ProblemBuilder<D: Dynamics> {
     pub(crate) control_lower: Vec<f64>,
     pub(crate) control_upper: Vec<f64>,
     pub(crate) station_constraints: Vec<StationConstraint>,
+    pub(crate) collocation_constraints: Vec<CollocationConstraint>,
 }
 
 impl<D: Dynamics> ProblemBuilder<D> {
@@ -108,6 +121,7 @@ impl<D: Dynamics> ProblemBuilder<D> {
             control_lower: vec![f64::NEG_INFINITY; nc],
             control_upper: vec![f64::INFINITY; nc],
             station_constraints: Vec::new(),
+            collocation_constraints: Vec::new(),
         })
     }
 
@@ -250,6 +264,28 @@ impl<D: Dynamics> ProblemBuilder<D> {
             )));
         }
         self.station_constraints.push(c);
+        Ok(self)
+    }
+
+    /// Adds a bounded nonlinear function of `(q, v, a)` at every collocation point.
+    pub fn collocation_constraint(
+        &mut self,
+        c: CollocationConstraint,
+    ) -> Result<&mut Self, ProblemError> {
+        let n = c.function.n_outputs();
+        if c.lower.len() != n || c.upper.len() != n {
+            return Err(ProblemError::Invalid(format!(
+                "{}: bounds need {n} values each",
+                c.name
+            )));
+        }
+        if c.lower.iter().zip(&c.upper).any(|(l, u)| l > u) {
+            return Err(ProblemError::Invalid(format!(
+                "{}: a lower bound exceeds its upper bound",
+                c.name
+            )));
+        }
+        self.collocation_constraints.push(c);
         Ok(self)
     }
 

@@ -5,7 +5,9 @@
 //!    interval: row `(2j + g) N_d + i`;
 //! 2. general linear rows (zero end accelerations, multi-coordinate
 //!    restrictions at every station);
-//! 3. station constraints, station by station.
+//! 3. station constraints, station by station;
+//! 4. collocation constraints, constraint by constraint, then point by point
+//!    (the same order as the equilibrium rows).
 //!
 //! Prescribed single values and single-coordinate restrictions become
 //! variable bounds (a prescribed value is a fixed variable), so they add no rows.
@@ -14,7 +16,9 @@ use crate::basis::{gauss_points, StateWeights};
 use crate::costs::{cost_matrix, Criterion, SymmetricTriplets};
 use crate::dynamics::Dynamics;
 use crate::grid::{Grid, Kind};
-use crate::problem::{LinearRow, ProblemBuilder, ProblemError, StationConstraint};
+use crate::problem::{
+    CollocationConstraint, LinearRow, ProblemBuilder, ProblemError, StationConstraint,
+};
 use std::collections::HashMap;
 
 /// One collocation point: where it is and how states and controls are
@@ -40,6 +44,7 @@ pub struct Transcription<D: Dynamics> {
     pub(crate) g_upper: Vec<f64>,
     pub(crate) linear_rows: Vec<LinearRow>,
     pub(crate) station_constraints: Vec<StationConstraint>,
+    pub(crate) collocation_constraints: Vec<CollocationConstraint>,
     /// (constraint index, station) per block of station rows.
     pub(crate) station_rows: Vec<(usize, usize)>,
     /// Per interval, the collocation data of its two Gauss points.
@@ -160,6 +165,12 @@ impl<D: Dynamics> Transcription<D> {
                 g_upper.extend_from_slice(&c.upper);
             }
         }
+        for c in &b.collocation_constraints {
+            for _ in 0..2 * nt {
+                g_lower.extend_from_slice(&c.lower);
+                g_upper.extend_from_slice(&c.upper);
+            }
+        }
 
         // Collocation points.
         let h = g.h();
@@ -229,6 +240,18 @@ impl<D: Dynamics> Transcription<D> {
                 row += 1;
             }
         }
+        for c in &b.collocation_constraints {
+            for j in 0..nt {
+                for _ in 0..2 * c.function.n_outputs() {
+                    for m in 0..nd {
+                        for s in 0..4 {
+                            jac.push((row, interval_var(&g, j, m, s)));
+                        }
+                    }
+                    row += 1;
+                }
+            }
+        }
 
         // Hessian structure: each interval's 4N_d block (lower), shared
         // station blocks merged, plus the control-cost entries.
@@ -281,6 +304,7 @@ impl<D: Dynamics> Transcription<D> {
             g_upper,
             linear_rows: merged_rows,
             station_constraints: b.station_constraints,
+            collocation_constraints: b.collocation_constraints,
             station_rows,
             points,
             control_cols,
@@ -372,6 +396,20 @@ impl<D: Dynamics> Transcription<D> {
                 return format!("{} ({}) at station {j}", c.name, c.function.output_name(r));
             }
             r -= n;
+        }
+        for c in &self.collocation_constraints {
+            let n = c.function.n_outputs();
+            if r < 2 * g.nt * n {
+                let (point, k) = (r / n, r % n);
+                return format!(
+                    "{} ({}) at interval {}, Gauss point {}",
+                    c.name,
+                    c.function.output_name(k),
+                    point / 2,
+                    point % 2 + 1
+                );
+            }
+            r -= 2 * g.nt * n;
         }
         format!("row {r}")
     }

@@ -2,9 +2,9 @@
 //! differences, with every kind of row present.
 
 mod common;
-use common::{Coupled, Lcg, Probe};
+use common::{Coupled, Lcg, PointProbe, Probe};
 use nlp::{check_derivatives, CheckOptions, Nlp};
-use tfe::{Criterion, Kind, ProblemBuilder, Restriction, StationConstraint};
+use tfe::{CollocationConstraint, Criterion, Kind, ProblemBuilder, Restriction, StationConstraint};
 
 fn problem(nt: usize, nk: usize) -> tfe::Transcription<Coupled> {
     let mut b = ProblemBuilder::new(Coupled, 0.9, nt, nk).unwrap();
@@ -43,6 +43,13 @@ fn problem(nt: usize, nk: usize) -> tfe::Transcription<Coupled> {
         stations: vec![0, 1, nt],
         lower: vec![-1.0, -1.0],
         upper: vec![1.0, 1.0],
+    })
+    .unwrap();
+    b.collocation_constraint(CollocationConstraint {
+        name: "probe at Gauss points".into(),
+        function: Box::new(PointProbe),
+        lower: vec![-2.0],
+        upper: vec![2.0],
     })
     .unwrap();
     b.build().unwrap()
@@ -87,8 +94,8 @@ fn structures_are_consistent() {
         assert!(r < t.n_constraints() && c < n);
         assert!(seen.insert((r, c)), "duplicate jacobian entry ({r}, {c})");
     }
-    // Equilibrium rows, 4 zero-acceleration rows... the two-term restriction at 5 stations, 3 × 2 probe rows.
-    assert_eq!(t.n_constraints(), 2 * 2 * 4 + 4 + 5 + 6);
+    // Equilibrium rows, 4 zero-acceleration rows, the two-term restriction at 5 stations, 3 × 2 probe rows, 8 Gauss-point rows.
+    assert_eq!(t.n_constraints(), 2 * 2 * 4 + 4 + 5 + 6 + 8);
     assert!(t
         .row_name(0)
         .contains("equilibrium of q1, interval 0, Gauss point 1"));

@@ -218,3 +218,37 @@ impl Lcg {
         (0..n).map(|_| self.next() * scale).collect()
     }
 }
+
+/// `g(q, v, a) = q0 a1 + v0²` for two coordinates.
+pub struct PointProbe;
+
+impl tfe::CollocationFunction for PointProbe {
+    fn n_outputs(&self) -> usize {
+        1
+    }
+    fn output_name(&self, _: usize) -> String {
+        "q0 a1 + v0²".into()
+    }
+    fn eval(&self, q: &[f64], v: &[f64], a: &[f64], out: &mut [f64]) -> Result<(), EvalError> {
+        out[0] = q[0] * a[1] + v[0] * v[0];
+        Ok(())
+    }
+    fn jacobian(&self, q: &[f64], v: &[f64], a: &[f64], out: &mut [f64]) -> Result<(), EvalError> {
+        out.copy_from_slice(&[a[1], 0.0, 2.0 * v[0], 0.0, 0.0, q[0]]);
+        Ok(())
+    }
+    fn hessian(
+        &self,
+        _q: &[f64],
+        _v: &[f64],
+        _a: &[f64],
+        l: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), EvalError> {
+        out.fill(0.0);
+        out[5] = l[0]; // (q0, a1)
+        out[30] = l[0];
+        out[2 * 6 + 2] = 2.0 * l[0];
+        Ok(())
+    }
+}
