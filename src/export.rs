@@ -101,6 +101,8 @@ pub struct SolutionFile<'a> {
     pub versions: String,
     /// The trajectory at the stations.
     pub trajectory: Trajectory,
+    /// Model-specific time series (angles, points, centre of mass, reactions, muscles).
+    pub series: &'a crate::derived::Series,
 }
 
 fn csv_line(values: impl IntoIterator<Item = f64>) -> String {

@@ -32,6 +32,7 @@
 #![warn(missing_docs)]
 
 pub mod backends;
+pub mod derived;
 pub mod export;
 pub mod model;
 pub mod run;

@@ -173,7 +173,14 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 run: r,
                 versions,
                 trajectory: trajectory(&file, &solved.problem, &solved.solution.x),
+                series: &solved.series,
             };
+            for (k, v) in &r.outputs {
+                println!("  {k} = {v:.6}");
+            }
+            for w in &r.warnings {
+                println!("  warning: {w}");
+            }
             for p in write_solution(&out, &sf)? {
                 println!("wrote {}", p.display());
             }

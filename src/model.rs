@@ -2,10 +2,15 @@
 //! mechanics and the temporal finite elements.
 
 use crate::Error;
+use mechanics::ad::{jacobian, weighted_hessian};
+use mechanics::derivatives::{dynamics_pairs, JointReaction, PointPosition};
 use mechanics::file::{ProblemSpec, Station};
 use mechanics::{Actuation, Chain, ModelFile};
 use nlp::EvalError;
-use tfe::{Criterion, Kind, ProblemBuilder, Restriction, Transcription};
+use tfe::{
+    CollocationConstraint, Criterion, Kind, ProblemBuilder, Restriction, StationConstraint,
+    Transcription,
+};
 
 /// A model's chain and actuators seen as [`tfe::Dynamics`]: inverse dynamics
 /// in `f64`, derivatives by dual numbers.
@@ -57,6 +62,126 @@ impl tfe::Dynamics for ModelDynamics {
         self.chain.inverse_dynamics_hessian(q, v, a, lambda, out);
         finite("inverse-dynamics Hessian", out, q, v)
     }
+}
+
+/// Components of a named point's position as a station function of `(q, v)`.
+struct PointStation {
+    chain: Chain,
+    point: usize,
+    components: Vec<usize>,
+    label: Vec<String>,
+}
+
+impl PointStation {
+    fn function(&self) -> PointPosition<'_> {
+        PointPosition {
+            chain: &self.chain,
+            point: self.point,
+            components: self.components.clone(),
+        }
+    }
+}
+
+impl tfe::StationFunction for PointStation {
+    fn n_outputs(&self) -> usize {
+        self.components.len()
+    }
+    fn output_name(&self, k: usize) -> String {
+        self.label[k].clone()
+    }
+    fn eval(&self, q: &[f64], v: &[f64], out: &mut [f64]) -> Result<(), EvalError> {
+        let (p, _) = self.chain.point_state(self.point, q, v);
+        for (o, &c) in out.iter_mut().zip(&self.components) {
+            *o = p[c];
+        }
+        finite("point position", out, q, v)
+    }
+    fn jacobian(&self, q: &[f64], v: &[f64], out: &mut [f64]) -> Result<(), EvalError> {
+        let x: Vec<f64> = q.iter().chain(v).copied().collect();
+        jacobian(&self.function(), &x, out);
+        finite("point-position Jacobian", out, q, v)
+    }
+    fn hessian(
+        &self,
+        q: &[f64],
+        v: &[f64],
+        lambda: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), EvalError> {
+        let x: Vec<f64> = q.iter().chain(v).copied().collect();
+        let nd = q.len();
+        // A position depends on q only.
+        weighted_hessian(&self.function(), &x, lambda, |r, c| r < nd && c < nd, out);
+        finite("point-position Hessian", out, q, v)
+    }
+}
+
+/// One component of a joint reaction as a function of `(q, v, a)`.
+struct ReactionPoint {
+    chain: Chain,
+    segment: usize,
+    component: usize,
+    label: String,
+}
+
+impl ReactionPoint {
+    fn function(&self) -> JointReaction<'_> {
+        JointReaction {
+            chain: &self.chain,
+            segment: self.segment,
+            components: vec![self.component],
+        }
+    }
+}
+
+impl tfe::CollocationFunction for ReactionPoint {
+    fn n_outputs(&self) -> usize {
+        1
+    }
+    fn output_name(&self, _: usize) -> String {
+        self.label.clone()
+    }
+    fn eval(&self, q: &[f64], v: &[f64], a: &[f64], out: &mut [f64]) -> Result<(), EvalError> {
+        out[0] = self.chain.joint_reaction(self.segment, q, v, a)[self.component];
+        finite("joint reaction", out, q, v)
+    }
+    fn jacobian(&self, q: &[f64], v: &[f64], a: &[f64], out: &mut [f64]) -> Result<(), EvalError> {
+        let x: Vec<f64> = q.iter().chain(v).chain(a).copied().collect();
+        jacobian(&self.function(), &x, out);
+        finite("joint-reaction Jacobian", out, q, v)
+    }
+    fn hessian(
+        &self,
+        q: &[f64],
+        v: &[f64],
+        a: &[f64],
+        lambda: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), EvalError> {
+        let x: Vec<f64> = q.iter().chain(v).chain(a).copied().collect();
+        weighted_hessian(&self.function(), &x, lambda, dynamics_pairs(q.len()), out);
+        finite("joint-reaction Hessian", out, q, v)
+    }
+}
+
+/// The prescribed start state `(q, v)` if every component is given.
+pub fn start_state(spec: &ProblemSpec, nd: usize) -> Option<(Vec<f64>, Vec<f64>)> {
+    let (mut q, mut v) = (vec![None; nd], vec![None; nd]);
+    for c in spec
+        .conditions
+        .iter()
+        .filter(|c| matches!(c.at, Station::Start | Station::Index(0)))
+    {
+        for &(i, x) in &c.q {
+            q[i] = Some(x);
+        }
+        for &(i, x) in &c.qdot {
+            v[i] = Some(x);
+        }
+    }
+    let q: Option<Vec<f64>> = q.into_iter().collect();
+    let v: Option<Vec<f64>> = v.into_iter().collect();
+    Some((q?, v?))
 }
 
 /// Grid overrides from the command line.
@@ -122,6 +247,59 @@ pub fn transcribe_weighted(
     }
     if spec.control_bounds {
         b.control_bounds(&model.actuation.lower, &model.actuation.upper)?;
+    }
+    let chain = &model.chain;
+    for pc in &spec.point_constraints {
+        let (mut lower, mut upper) = (pc.lower.clone(), pc.upper.clone());
+        if pc.about_start {
+            let (q0, v0) = start_state(spec, chain.n_dof()).ok_or_else(|| {
+                tfe::ProblemError::Invalid(format!(
+                    "{}: a band about the start position needs the whole start state prescribed",
+                    pc.name
+                ))
+            })?;
+            let (p0, _) = chain.point_state(pc.point, &q0, &v0);
+            for (k, &c) in pc.components.iter().enumerate() {
+                lower[k] += p0[c];
+                upper[k] += p0[c];
+            }
+        }
+        let point_name = &chain.points[pc.point].name;
+        let label = pc
+            .components
+            .iter()
+            .map(|&c| format!("{point_name} {}", ["x", "y"][c]))
+            .collect();
+        b.station_constraint(StationConstraint {
+            name: pc.name.clone(),
+            function: Box::new(PointStation {
+                chain: chain.clone(),
+                point: pc.point,
+                components: pc.components.clone(),
+                label,
+            }),
+            stations: pc.at.stations(nt),
+            lower,
+            upper,
+        })?;
+    }
+    for rb in spec.reaction_bounds.iter().filter(|r| r.enabled) {
+        let label = format!(
+            "reaction {} at the joint of {}",
+            ["x", "y"][rb.component],
+            chain.segments[rb.segment].name
+        );
+        b.collocation_constraint(CollocationConstraint {
+            name: rb.name.clone(),
+            function: Box::new(ReactionPoint {
+                chain: chain.clone(),
+                segment: rb.segment,
+                component: rb.component,
+                label,
+            }),
+            lower: vec![rb.lower],
+            upper: vec![rb.upper],
+        })?;
     }
     Ok(b.build()?)
 }

@@ -116,6 +116,9 @@ pub struct Run {
     pub force_norm: f64,
     /// The model's named scalar results.
     pub outputs: BTreeMap<String, f64>,
+    /// Findings about the data or the optimum (inconsistent boundary data, a
+    /// degenerate optimum, a pulling ground).
+    pub warnings: Vec<String>,
     /// Starts tried.
     pub starts: usize,
     /// Distinct local optima found among the converged starts (objective differing by > 1e-6 relative).
@@ -134,6 +137,8 @@ pub struct Solved {
     pub problem: Transcription<ModelDynamics>,
     /// The backend's solution.
     pub solution: Solution,
+    /// Time series in model terms.
+    pub series: crate::derived::Series,
 }
 
 /// A deterministic perturbation of the interpolated guess for start `k >= 1`:
@@ -239,7 +244,7 @@ pub fn solve_case(case: &Case) -> Result<Solved, Error> {
     let solution = best.or(first).expect("at least one start ran");
     let g = *problem.grid();
     let costs = problem.cost_terms(&solution.x);
-    let run = Run {
+    let mut run = Run {
         model: case.model.name.clone(),
         variant: case.variant.map(|v| v.name.clone()),
         criterion: case.criterion.to_string(),
@@ -262,15 +267,20 @@ pub fn solve_case(case: &Case) -> Result<Solved, Error> {
         costs: Costs::from_array(costs),
         force_norm: tfe::outputs::force_norm(costs[0], g.duration),
         outputs: BTreeMap::new(),
+        warnings: crate::derived::data_warnings(case.model, &spec, g.nt),
         starts,
         distinct_optima: optima.len(),
         Q: solution.x[..g.n_q()].to_vec(),
         C: solution.x[g.n_q()..].to_vec(),
     };
+    let derived = crate::derived::derive(case.model, &spec, &problem, &solution.x, case.criterion);
+    run.outputs = derived.outputs;
+    run.warnings.extend(derived.warnings);
     Ok(Solved {
         run,
         problem,
         solution,
+        series: derived.series,
     })
 }
 

@@ -8,7 +8,7 @@ use std::fmt::Write;
 /// The header of [`solve_line`].
 pub fn solve_header() -> String {
     format!(
-        "{:<16} {:<13} {:<4} {:<7} {:<16} {:>5} {:>9} {:>9} {:>13} {:>9} {:>6} {:>6}",
+        "{:<20} {:<13} {:<4} {:<7} {:<16} {:>5} {:>9} {:>9} {:>13} {:>9} {:>6} {:>6}",
         "model",
         "variant",
         "crit",
@@ -27,7 +27,7 @@ pub fn solve_header() -> String {
 /// One line per solve.
 pub fn solve_line(r: &Run) -> String {
     format!(
-        "{:<16} {:<13} {:<4} {:<7} {:<16} {:>5} {:>9.4} {:>9.4} {:>13.6e} {:>9.2e} {:>6} {:>6}",
+        "{:<20} {:<13} {:<4} {:<7} {:<16} {:>5} {:>9.4} {:>9.4} {:>13.6e} {:>9.2e} {:>6} {:>6}",
         r.model,
         r.variant.as_deref().unwrap_or("-"),
         r.criterion,

@@ -178,6 +178,18 @@ fn run(args: Args) -> Result<()> {
                     if !s.run.succeeded() && !s.run.status_message.is_empty() {
                         println!("    {}", s.run.status_message);
                     }
+                    if !s.run.outputs.is_empty() {
+                        let items: Vec<String> = s
+                            .run
+                            .outputs
+                            .iter()
+                            .map(|(k, v)| format!("{k} = {v:.4}"))
+                            .collect();
+                        println!("    outputs: {}", items.join(", "));
+                    }
+                    for w in &s.run.warnings {
+                        println!("    warning: {w}");
+                    }
                     if s.run.distinct_optima > 1 {
                         println!(
                             "    {} distinct local optima among {} starts; the best is kept",

@@ -200,6 +200,12 @@ impl Ipopt {
             .ok()
             .and_then(Result::ok)
             .unwrap_or(f64::NAN);
+        // f at the returned x, so that objective, x and max_violation agree;
+        // Ipopt's own final value (from its internal iterate) is the fallback.
+        let objective = catch_unwind(AssertUnwindSafe(|| nlp.objective(&out.x)))
+            .ok()
+            .and_then(Result::ok)
+            .unwrap_or(out.objective);
         Ok(Solution {
             backend: BACKEND_NAME.to_string(),
             status: Status {
@@ -212,7 +218,7 @@ impl Ipopt {
             lambda: out.lambda,
             z_lower: out.z_lower,
             z_upper: out.z_upper,
-            objective: out.objective,
+            objective,
             max_violation,
             iterations: out.iterations,
             wall_time: out.wall_time,

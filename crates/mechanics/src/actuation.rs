@@ -18,6 +18,9 @@ pub struct Actuation {
     pub lower: Vec<f64>,
     /// Upper bound of each control (may be +∞).
     pub upper: Vec<f64>,
+    /// For a muscle, the force (N) per unit of its control (PCSA × the
+    /// tension unit), so that reports can give muscle forces.
+    pub force_per_unit: Vec<Option<f64>>,
 }
 
 impl Actuation {

@@ -207,37 +207,6 @@ impl Real for HyperDual {
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn f<T: Real>(x: T, y: T) -> T {
-        x * y.sin() + (x * x).cos() * y * 3.0 - x
-    }
-
-    #[test]
-    fn dual_matches_the_analytic_derivative() {
-        let (x, y) = (0.7, -1.3);
-        let d = f(Dual::new(x, 1.0), Dual::cst(y));
-        let dfdx = y.sin() - 2.0 * x * (x * x).sin() * y * 3.0 - 1.0;
-        assert!((d.eps - dfdx).abs() < 1e-14);
-        assert_eq!(d.re, f(x, y));
-    }
-
-    #[test]
-    fn hyperdual_gives_the_mixed_second_derivative() {
-        let (x, y) = (0.7, -1.3);
-        let h = f(HyperDual::new(x, 1.0, 0.0), HyperDual::new(y, 0.0, 1.0));
-        // ∂²f/∂x∂y = cos y − 6 x sin(x²)
-        let fxy = y.cos() - 6.0 * x * (x * x).sin();
-        assert!((h.e12 - fxy).abs() < 1e-14);
-        let hxx = f(HyperDual::new(x, 1.0, 1.0), HyperDual::cst(y));
-        // ∂²f/∂x² = (−2 sin(x²) − 4x² cos(x²))·3y
-        let fxx = (-2.0 * (x * x).sin() - 4.0 * x * x * (x * x).cos()) * 3.0 * y;
-        assert!((hxx.e12 - fxx).abs() < 1e-13);
-    }
-}
-
 /// A vector function written once for any scalar, so that its derivatives
 /// come from duals.
 pub trait VectorFunction {
@@ -294,5 +263,36 @@ pub fn weighted_hessian<F: VectorFunction>(
             out[r * n + c] = value;
             out[c * n + r] = value;
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn f<T: Real>(x: T, y: T) -> T {
+        x * y.sin() + (x * x).cos() * y * 3.0 - x
+    }
+
+    #[test]
+    fn dual_matches_the_analytic_derivative() {
+        let (x, y) = (0.7, -1.3);
+        let d = f(Dual::new(x, 1.0), Dual::cst(y));
+        let dfdx = y.sin() - 2.0 * x * (x * x).sin() * y * 3.0 - 1.0;
+        assert!((d.eps - dfdx).abs() < 1e-14);
+        assert_eq!(d.re, f(x, y));
+    }
+
+    #[test]
+    fn hyperdual_gives_the_mixed_second_derivative() {
+        let (x, y) = (0.7, -1.3);
+        let h = f(HyperDual::new(x, 1.0, 0.0), HyperDual::new(y, 0.0, 1.0));
+        // ∂²f/∂x∂y = cos y − 6 x sin(x²)
+        let fxy = y.cos() - 6.0 * x * (x * x).sin();
+        assert!((h.e12 - fxy).abs() < 1e-14);
+        let hxx = f(HyperDual::new(x, 1.0, 1.0), HyperDual::cst(y));
+        // ∂²f/∂x² = (−2 sin(x²) − 4x² cos(x²))·3y
+        let fxx = (-2.0 * (x * x).sin() - 4.0 * x * x * (x * x).cos()) * 3.0 * y;
+        assert!((hxx.e12 - fxx).abs() < 1e-13);
     }
 }

@@ -61,14 +61,24 @@ impl<D: Dynamics> Nlp for Transcription<D> {
     }
 
     fn objective(&self, z: &[f64]) -> Result<f64, EvalError> {
-        let f = self.combined_cost.half_quadratic(z);
+        let f: f64 = self
+            .weights
+            .iter()
+            .zip(&self.costs)
+            .filter(|(w, _)| **w != 0.0)
+            .map(|(w, c)| w * c.value(z))
+            .sum();
         EvalError::check_finite("objective", &[f])?;
         Ok(f)
     }
 
     fn gradient(&self, z: &[f64], grad: &mut [f64]) -> Result<(), EvalError> {
         grad.fill(0.0);
-        self.combined_cost.add_product(1.0, z, grad);
+        for (w, c) in self.weights.iter().zip(&self.costs) {
+            if *w != 0.0 {
+                c.add_gradient(*w, z, grad);
+            }
+        }
         EvalError::check_finite("objective gradient", grad)
     }
 

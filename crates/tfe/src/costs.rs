@@ -161,3 +161,165 @@ pub fn cost_matrix(grid: &Grid, criterion: Criterion) -> SymmetricTriplets {
     }
     m
 }
+
+/// A cost as a sum of squares, `Π = ½ Σ_k (r_kᵀ z)²`, with `H = Σ_k r_k r_kᵀ`
+/// equal to [`cost_matrix`]. Each row samples the integrand at a Gauss point
+/// of an interval, scaled by the root of its weight: Gauss–Legendre with
+/// enough points is exact for these polynomial integrands (1 point for jerk
+/// and control rate, 2 for accelerations and controls, 3 for velocities),
+/// so this is the same exact integral. Evaluated this way the value keeps
+/// its precision where `½ zᵀ H z` would cancel large terms (the jerk matrix
+/// has entries of order `h⁻⁵`).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct SquaredRows {
+    /// Row start offsets into `entries` (CSR), one more than the row count.
+    pub starts: Vec<usize>,
+    /// `(index in z, coefficient)`.
+    pub entries: Vec<(usize, f64)>,
+}
+
+impl SquaredRows {
+    fn push(&mut self, row: impl IntoIterator<Item = (usize, f64)>) {
+        if self.starts.is_empty() {
+            self.starts.push(0);
+        }
+        self.entries.extend(row);
+        self.starts.push(self.entries.len());
+    }
+
+    fn rows(&self) -> impl Iterator<Item = &[(usize, f64)]> {
+        self.starts.windows(2).map(|w| &self.entries[w[0]..w[1]])
+    }
+
+    /// `½ Σ (r_kᵀ z)²`.
+    pub fn value(&self, z: &[f64]) -> f64 {
+        self.rows()
+            .map(|r| r.iter().map(|&(i, w)| w * z[i]).sum::<f64>().powi(2))
+            .sum::<f64>()
+            * 0.5
+    }
+
+    /// `out += k Σ r_k (r_kᵀ z)`, the gradient scaled by `k`.
+    pub fn add_gradient(&self, k: f64, z: &[f64], out: &mut [f64]) {
+        for r in self.rows() {
+            let s: f64 = r.iter().map(|&(i, w)| w * z[i]).sum();
+            for &(i, w) in r {
+                out[i] += k * w * s;
+            }
+        }
+    }
+}
+
+/// Gauss–Legendre points and weights on [0, 1] with `n` = 1, 2 or 3 points.
+fn gauss_legendre(n: usize) -> Vec<(f64, f64)> {
+    match n {
+        1 => vec![(0.5, 1.0)],
+        2 => crate::basis::gauss_points()
+            .iter()
+            .map(|&x| (x, 0.5))
+            .collect(),
+        _ => {
+            let d = 0.5 * (0.6f64).sqrt();
+            vec![
+                (0.5 - d, 5.0 / 18.0),
+                (0.5, 8.0 / 18.0),
+                (0.5 + d, 5.0 / 18.0),
+            ]
+        }
+    }
+}
+
+/// The rows of one criterion (see [`SquaredRows`]).
+pub fn cost_rows(grid: &Grid, criterion: Criterion) -> SquaredRows {
+    let mut rows = SquaredRows::default();
+    match criterion {
+        Criterion::Cc | Criterion::Ct => {
+            let hc = grid.hc();
+            for k in 0..grid.nk - 1 {
+                for c in 0..grid.nc {
+                    let (a, b) = (grid.c(k, c), grid.c(k + 1, c));
+                    if criterion == Criterion::Cc {
+                        // ½∫c² dt, c linear: two Gauss points.
+                        for (s, w) in gauss_legendre(2) {
+                            let r = (w * hc).sqrt();
+                            rows.push([(a, r * (1.0 - s)), (b, r * s)]);
+                        }
+                    } else {
+                        // ½∫ċ² dt = ½ (c_b − c_a)²/hc.
+                        let r = 1.0 / hc.sqrt();
+                        rows.push([(a, -r), (b, r)]);
+                    }
+                }
+            }
+        }
+        Criterion::Qj | Criterion::Qa | Criterion::Qv => {
+            let h = grid.h();
+            let (points, order) = match criterion {
+                Criterion::Qv => (3, 1),
+                Criterion::Qa => (2, 2),
+                _ => (1, 3),
+            };
+            let shapes: Vec<_> = HERMITE
+                .iter()
+                .map(|s| (0..order).fold(*s, |p, _| p.derivative()))
+                .collect();
+            // d^k q/dt^k = h^−k Σ_s N_s^(k)(ξ) scale_s u_s; ∫ dt = h ∫ dξ.
+            let per_unit = h.powi(-order);
+            for j in 0..grid.nt {
+                for i in 0..grid.nd {
+                    let idx = [
+                        grid.q(j, i, Kind::Value),
+                        grid.q(j, i, Kind::Rate),
+                        grid.q(j + 1, i, Kind::Value),
+                        grid.q(j + 1, i, Kind::Rate),
+                    ];
+                    for (xi, w) in gauss_legendre(points) {
+                        let r = (w * h).sqrt() * per_unit;
+                        rows.push(
+                            (0..4).map(|s| (idx[s], r * slot_scale(s, h) * shapes[s].at(xi))),
+                        );
+                    }
+                }
+            }
+        }
+    }
+    rows
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn squared_rows_have_the_exact_cost_matrix_as_gram_matrix() {
+        let grid = Grid {
+            duration: 0.8,
+            nt: 5,
+            nk: 4,
+            nd: 2,
+            nc: 3,
+        };
+        for c in Criterion::ALL {
+            let n = grid.n_vars();
+            let mut gram = vec![0.0; n * n];
+            for r in cost_rows(&grid, c).rows() {
+                for &(i, a) in r {
+                    for &(k, b) in r {
+                        gram[i * n + k] += a * b;
+                    }
+                }
+            }
+            let mut exact = vec![0.0; n * n];
+            for &(r, col, v) in &cost_matrix(&grid, c).0 {
+                exact[r * n + col] += v;
+                if r != col {
+                    exact[col * n + r] += v;
+                }
+            }
+            let scale = exact.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            for (g, e) in gram.iter().zip(&exact) {
+                assert!((g - e).abs() <= 1e-12 * scale, "{c}: {g} vs {e}");
+            }
+        }
+    }
+}

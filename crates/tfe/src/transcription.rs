@@ -13,7 +13,7 @@
 //! variable bounds (a prescribed value is a fixed variable), so they add no rows.
 
 use crate::basis::{gauss_points, StateWeights};
-use crate::costs::{cost_matrix, Criterion, SymmetricTriplets};
+use crate::costs::{cost_matrix, cost_rows, Criterion, SquaredRows, SymmetricTriplets};
 use crate::dynamics::Dynamics;
 use crate::grid::{Grid, Kind};
 use crate::problem::{
@@ -36,8 +36,8 @@ pub struct Transcription<D: Dynamics> {
     pub(crate) dynamics: D,
     pub(crate) grid: Grid,
     pub(crate) weights: [f64; 5],
-    pub(crate) costs: Vec<SymmetricTriplets>,
-    pub(crate) combined_cost: SymmetricTriplets,
+    /// Each criterion as a sum of squares (values and gradients).
+    pub(crate) costs: Vec<SquaredRows>,
     pub(crate) x_lower: Vec<f64>,
     pub(crate) x_upper: Vec<f64>,
     pub(crate) g_lower: Vec<f64>,
@@ -276,14 +276,13 @@ impl<D: Dynamics> Transcription<D> {
             }
             hess_slots.push(slots);
         }
-        let costs: Vec<SymmetricTriplets> =
-            Criterion::ALL.iter().map(|&c| cost_matrix(&g, c)).collect();
+        let costs: Vec<SquaredRows> = Criterion::ALL.iter().map(|&c| cost_rows(&g, c)).collect();
         let mut combined = SymmetricTriplets::default();
-        for (w, m) in b.weights.iter().zip(&costs) {
+        for (w, c) in b.weights.iter().zip(Criterion::ALL) {
             if *w != 0.0 {
                 combined
                     .0
-                    .extend(m.0.iter().map(|&(r, c, v)| (r, c, w * v)));
+                    .extend(cost_matrix(&g, c).0.iter().map(|&(r, c, v)| (r, c, w * v)));
             }
         }
         let hess_cost = combined
@@ -297,7 +296,6 @@ impl<D: Dynamics> Transcription<D> {
             grid: g,
             weights: b.weights,
             costs,
-            combined_cost: combined,
             x_lower,
             x_upper,
             g_lower,
@@ -361,7 +359,7 @@ impl<D: Dynamics> Transcription<D> {
     pub fn cost_terms(&self, z: &[f64]) -> [f64; 5] {
         let mut out = [0.0; 5];
         for (o, m) in out.iter_mut().zip(&self.costs) {
-            *o = m.half_quadratic(z);
+            *o = m.value(z);
         }
         out
     }

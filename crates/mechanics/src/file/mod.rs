@@ -4,6 +4,9 @@
 //! may be written as expressions (`"3*pi/4"`, `"-90 deg"`, see [`crate::expr`]).
 //! The format is documented by the files in `models/`.
 
+mod extras;
+pub use extras::{Output, PointConstraint, ReactionBound, StationSet};
+
 use crate::{expr, Actuation, Attachment, Chain, NamedPoint, PointForce, PointMass, Segment};
 use serde::Deserialize;
 use std::collections::BTreeMap;
@@ -66,7 +69,7 @@ pub struct Restriction {
 
 /// The weights α of the five criteria, used one at a time or mixed.
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default)]
 pub struct Weights {
     /// α_cc.
     pub cc: f64,
@@ -127,6 +130,8 @@ pub struct Variant {
     pub nt: Option<usize>,
     /// Override of N_k.
     pub nk: Option<usize>,
+    /// Switches every reaction bound on or off.
+    pub reaction_bounds: Option<bool>,
 }
 
 /// The optimal-control problem of a model file, by coordinate index.
@@ -150,6 +155,10 @@ pub struct ProblemSpec {
     pub conditions: Vec<Condition>,
     /// Linear restrictions in q at every station.
     pub restrictions: Vec<Restriction>,
+    /// Nonlinear point constraints.
+    pub point_constraints: Vec<PointConstraint>,
+    /// Bounds on joint reactions at every collocation point.
+    pub reaction_bounds: Vec<ReactionBound>,
     /// Named variants.
     pub variants: Vec<Variant>,
 }
@@ -166,6 +175,9 @@ impl ProblemSpec {
         p.duration = v.duration.unwrap_or(p.duration);
         p.nt = v.nt.unwrap_or(p.nt);
         p.nk = v.nk.unwrap_or(p.nk);
+        if let Some(on) = v.reaction_bounds {
+            p.reaction_bounds.iter_mut().for_each(|r| r.enabled = on);
+        }
         p.variants.clear();
         p
     }
@@ -186,6 +198,8 @@ pub struct ModelFile {
     pub actuation: Actuation,
     /// The problem.
     pub problem: ProblemSpec,
+    /// Derived results it asks for.
+    pub outputs: Vec<Output>,
 }
 
 // ---------------------------------------------------------------- raw serde layer
@@ -222,6 +236,8 @@ struct FileSpec {
     point_force: Vec<Spanned<PointForceSpec>>,
     actuator: Vec<Spanned<ActuatorSpec>>,
     problem: Spanned<ProblemFile>,
+    #[serde(default)]
+    output: Vec<Spanned<extras::OutputSpec>>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -286,6 +302,7 @@ struct ActuatorSpec {
     #[serde(default)]
     coordinates: BTreeMap<String, Num>,
     gain: Option<Num>,
+    pcsa: Option<Num>,
     lower: Option<Num>,
     upper: Option<Num>,
 }
@@ -304,6 +321,10 @@ struct ProblemFile {
     condition: Vec<Spanned<ConditionSpec>>,
     #[serde(default)]
     restriction: Vec<Spanned<RestrictionSpec>>,
+    #[serde(default)]
+    point_constraint: Vec<Spanned<extras::PointConstraintSpec>>,
+    #[serde(default)]
+    reaction_bound: Vec<Spanned<extras::ReactionBoundSpec>>,
     #[serde(default)]
     variant: Vec<Spanned<VariantSpec>>,
 }
@@ -345,6 +366,7 @@ struct VariantSpec {
     duration: Option<Num>,
     nt: Option<i64>,
     nk: Option<i64>,
+    reaction_bounds: Option<bool>,
 }
 
 // ---------------------------------------------------------------- conversion
@@ -690,7 +712,13 @@ pub fn parse(path: &Path, text: &str) -> Result<ModelFile, ModelError> {
     };
 
     let actuation = actuators(&ctx, &spec.actuator, &chain, &names)?;
-    let problem = problem(&ctx, &spec.problem, &coordinates)?;
+    let point_names: Vec<String> = chain.points.iter().map(|p| p.name.clone()).collect();
+    let mut problem = problem(&ctx, &spec.problem, &coordinates)?;
+    let pf = spec.problem.get_ref();
+    problem.point_constraints =
+        extras::point_constraints(&ctx, &pf.point_constraint, &point_names)?;
+    problem.reaction_bounds = extras::reaction_bounds(&ctx, &pf.reaction_bound, &names)?;
+    let outputs = extras::outputs(&ctx, &spec.output, &point_names, &names)?;
     Ok(ModelFile {
         path: path.to_path_buf(),
         name: spec.name.clone(),
@@ -698,6 +726,7 @@ pub fn parse(path: &Path, text: &str) -> Result<ModelFile, ModelError> {
         chain,
         actuation,
         problem,
+        outputs,
     })
 }
 
@@ -718,15 +747,47 @@ fn actuators(
         matrix: vec![0.0; nd * nc],
         lower: Vec::new(),
         upper: Vec::new(),
+        force_per_unit: Vec::new(),
     };
     for (k, s) in specs.iter().enumerate() {
         let at = s.span().start;
         let s = s.get_ref();
         let f = |name: &str| format!("actuator[{k}].{name}");
         unique(ctx, at, &f("name"), &s.name, &act.names)?;
-        let gain = match &s.gain {
+        let mut gain = match &s.gain {
             Some(g) => ctx.num(at, &f("gain"), g)?,
             None => 1.0,
+        };
+        let unit = s.unit.clone().unwrap_or_else(|| "N m".into());
+        // A muscle: the control is a tension, its moment is arm × PCSA × tension.
+        let force_per_unit = match &s.pcsa {
+            None => None,
+            Some(p) => {
+                let area = ctx.num(at, &f("pcsa"), p)?;
+                if area <= 0.0 {
+                    return Err(ctx.err(
+                        at,
+                        f("pcsa"),
+                        format!("expected a cross-sectional area > 0 m², found {area}"),
+                    ));
+                }
+                let pascal = match unit.as_str() {
+                    "Pa" => 1.0,
+                    "kPa" => 1e3,
+                    "MPa" => 1e6,
+                    other => {
+                        return Err(ctx.err(
+                            at,
+                            f("unit"),
+                            format!(
+                                "a muscle's tension unit must be Pa, kPa or MPa, found \"{other}\""
+                            ),
+                        ))
+                    }
+                };
+                gain *= area * pascal;
+                Some(area * pascal)
+            }
         };
         let mut column = vec![0.0; nd];
         // A moment on the relative angle of the joint at the proximal end of
@@ -787,8 +848,8 @@ fn actuators(
             ));
         }
         act.names.push(s.name.clone());
-        act.units
-            .push(s.unit.clone().unwrap_or_else(|| "N m".into()));
+        act.units.push(unit);
+        act.force_per_unit.push(force_per_unit);
         act.lower.push(lower);
         act.upper.push(upper);
     }
@@ -960,6 +1021,7 @@ fn problem(
             duration,
             nt: v.nt.map(|n| count(ctx, vat, &f("nt"), n, 1)).transpose()?,
             nk: v.nk.map(|n| count(ctx, vat, &f("nk"), n, 2)).transpose()?,
+            reaction_bounds: v.reaction_bounds,
         });
     }
 
@@ -973,6 +1035,8 @@ fn problem(
         zero_end_accelerations: p.zero_end_accelerations.unwrap_or(false),
         conditions,
         restrictions,
+        point_constraints: Vec::new(),
+        reaction_bounds: Vec::new(),
         variants,
     })
 }
