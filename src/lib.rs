@@ -36,6 +36,7 @@ pub mod derived;
 pub mod export;
 pub mod model;
 pub mod run;
+pub mod sweep;
 pub mod tables;
 
 pub use backends::{parse_backends, Backend};

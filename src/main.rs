@@ -45,6 +45,9 @@ enum Command {
         /// Number of control stations N_k.
         #[arg(long)]
         nk: Option<usize>,
+        /// Duration T (s) instead of the file's.
+        #[arg(long)]
+        duration: Option<f64>,
         /// Starts of the deterministic multi-start.
         #[arg(long, default_value_t = 1)]
         starts: usize,
@@ -63,6 +66,32 @@ enum Command {
         /// Print every iteration.
         #[arg(short, long)]
         verbose: bool,
+    },
+    /// Solve one model over a grid of parameters, one process and one result folder per case.
+    Sweep {
+        /// Model file (or the name of a shipped model).
+        model: String,
+        /// NAME=VALUES with NAME in T, nt, nk and VALUES FROM:TO:STEP or a comma list (repeatable).
+        #[arg(long = "set", required = true)]
+        settings: Vec<String>,
+        /// Criterion.
+        #[arg(long, default_value = "cc")]
+        criterion: String,
+        /// Backend.
+        #[arg(long, default_value = "ipopt")]
+        backend: String,
+        /// N_t for every case (unless swept).
+        #[arg(long)]
+        nt: Option<usize>,
+        /// N_k for every case (unless swept).
+        #[arg(long)]
+        nk: Option<usize>,
+        /// Parallel processes (default: the number of cores).
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// Output folder; each case writes DIR/<case>/ and finished cases are skipped on a rerun.
+        #[arg(long)]
+        out: PathBuf,
     },
     /// Validate model files without solving.
     Check {
@@ -84,6 +113,16 @@ fn main() -> ExitCode {
 fn run(cli: Cli) -> Result<ExitCode> {
     match cli.command {
         Command::Check { files } => check(&files),
+        Command::Sweep {
+            model,
+            settings,
+            criterion,
+            backend,
+            nt,
+            nk,
+            jobs,
+            out,
+        } => sweep(&model, &settings, &criterion, &backend, nt, nk, jobs, &out),
         Command::Solve {
             model,
             criterion,
@@ -91,6 +130,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
             variant,
             nt,
             nk,
+            duration,
             starts,
             tol,
             max_iter,
@@ -101,7 +141,13 @@ fn run(cli: Cli) -> Result<ExitCode> {
             let backend: Backend = backend.parse().map_err(anyhow::Error::msg)?;
             let criterion: Criterion = criterion.parse().map_err(anyhow::Error::msg)?;
             let path = optcon::resolve_model(&model);
-            let file = mechanics::load(&path)?;
+            let mut file = mechanics::load(&path)?;
+            if let Some(t) = duration {
+                if !(t.is_finite() && t > 0.0) {
+                    bail!("--duration must be > 0 s, got {t}");
+                }
+                file.problem.duration = t;
+            }
             let variant = match &variant {
                 None => None,
                 Some(name) => Some(
@@ -232,6 +278,195 @@ fn check(files: &[PathBuf]) -> Result<ExitCode> {
         }
     }
     Ok(if failed {
+        ExitCode::from(1)
+    } else {
+        ExitCode::SUCCESS
+    })
+}
+
+/// Runs every case of a sweep as an `optcon solve` child process, `jobs` at a
+/// time, skipping cases already finished, then prints the study's table.
+#[allow(clippy::too_many_arguments)]
+fn sweep(
+    model: &str,
+    settings: &[String],
+    criterion: &str,
+    backend: &str,
+    nt: Option<usize>,
+    nk: Option<usize>,
+    jobs: Option<usize>,
+    out: &std::path::Path,
+) -> Result<ExitCode> {
+    use optcon::sweep::{cases, parse_setting, Parameter};
+    use std::time::Instant;
+    let settings = settings
+        .iter()
+        .map(|s| parse_setting(s))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(anyhow::Error::msg)?;
+    let path = optcon::resolve_model(model);
+    mechanics::load(&path)?; // a bad file fails once, here, not in every case
+    let _: Criterion = criterion.parse().map_err(anyhow::Error::msg)?;
+    let _: Backend = backend.parse().map_err(anyhow::Error::msg)?;
+    let all = cases(&settings);
+    let jobs = jobs
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+        .max(1);
+    std::fs::create_dir_all(out)?;
+    let exe = std::env::current_exe()?;
+    let started = Instant::now();
+    let mut pending: Vec<usize> = Vec::new();
+    for (k, c) in all.iter().enumerate() {
+        if out.join(c.label()).join("solution.json").exists() {
+            eprintln!("[{}/{}] {c}: already solved, skipped", k + 1, all.len());
+        } else {
+            pending.push(k);
+        }
+    }
+    let total = pending.len();
+    let mut running: Vec<(usize, std::process::Child)> = Vec::new();
+    let mut done = 0;
+    let mut failed = 0;
+    let mut queue = pending.into_iter();
+    loop {
+        while running.len() < jobs {
+            let Some(k) = queue.next() else { break };
+            let c = &all[k];
+            let mut cmd = std::process::Command::new(&exe);
+            cmd.arg("solve")
+                .arg(&path)
+                .args(["--criterion", criterion, "--backend", backend])
+                .args(c.args());
+            if let (Some(n), false) = (nt, c.0.iter().any(|(p, _)| *p == Parameter::Nt)) {
+                cmd.args(["--nt", &n.to_string()]);
+            }
+            if let (Some(n), false) = (nk, c.0.iter().any(|(p, _)| *p == Parameter::Nk)) {
+                cmd.args(["--nk", &n.to_string()]);
+            }
+            cmd.arg("--out").arg(out.join(c.label()));
+            cmd.stdout(std::process::Stdio::null())
+                .stderr(std::process::Stdio::piped());
+            running.push((
+                k,
+                cmd.spawn()
+                    .with_context(|| format!("starting {}", exe.display()))?,
+            ));
+        }
+        if running.is_empty() {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+        let mut i = 0;
+        while i < running.len() {
+            if let Some(status) = running[i].1.try_wait()? {
+                let (k, child) = running.swap_remove(i);
+                let output = child.wait_with_output()?;
+                done += 1;
+                let elapsed = started.elapsed().as_secs_f64();
+                let eta = elapsed / done as f64 * (total - done) as f64;
+                let note = match status.code() {
+                    Some(0) => "solved".to_string(),
+                    Some(1) => "not converged".to_string(),
+                    _ => {
+                        failed += 1;
+                        format!("failed: {}", String::from_utf8_lossy(&output.stderr).trim())
+                    }
+                };
+                eprintln!(
+                    "[{done}/{total}] {}: {note} ({elapsed:.1} s, about {eta:.1} s left)",
+                    all[k]
+                );
+            } else {
+                i += 1;
+            }
+        }
+    }
+
+    // The study's table, read back from every case's result file.
+    let varies_nk = all
+        .iter()
+        .any(|c| c.0.iter().any(|(p, _)| *p == Parameter::Nk));
+    println!(
+        "{:<24} {:>6} {:>5} {:>5} {:<16} {:>5} {:>12} {:>12} {:>10}",
+        "case", "T", "nt", "nk", "status", "iter", "objective", "Pi_cc", "||c||_T"
+    );
+    let mut summary = Vec::new();
+    for c in &all {
+        let file = out.join(c.label()).join("solution.json");
+        let Ok(bytes) = std::fs::read(&file) else {
+            println!("{:<24} (no result)", c.label());
+            continue;
+        };
+        let v: serde_json::Value = serde_json::from_slice(&bytes)
+            .with_context(|| format!("reading {}", file.display()))?;
+        let r = &v["run"];
+        println!(
+            "{:<24} {:>6.3} {:>5} {:>5} {:<16} {:>5} {:>12.5e} {:>12.5e} {:>10.4}",
+            c.label(),
+            r["T"].as_f64().unwrap_or(f64::NAN),
+            r["nt"].as_u64().unwrap_or(0),
+            r["nk"].as_u64().unwrap_or(0),
+            r["status"].as_str().unwrap_or("?"),
+            r["iterations"].as_u64().unwrap_or(0),
+            r["objective"].as_f64().unwrap_or(f64::NAN),
+            r["costs"]["cc"].as_f64().unwrap_or(f64::NAN),
+            r["force_norm"].as_f64().unwrap_or(f64::NAN)
+        );
+        if varies_nk {
+            // The controls of each case at nine common times (linear between its stations).
+            let tr = &v["trajectory"];
+            let times: Vec<f64> = tr["control_time"]
+                .as_array()
+                .map(|a| a.iter().filter_map(|x| x.as_f64()).collect())
+                .unwrap_or_default();
+            let rows: Vec<Vec<f64>> = tr["c"]
+                .as_array()
+                .map(|a| {
+                    a.iter()
+                        .map(|r| {
+                            r.as_array()
+                                .map(|r| r.iter().filter_map(|x| x.as_f64()).collect())
+                                .unwrap_or_default()
+                        })
+                        .collect()
+                })
+                .unwrap_or_default();
+            let names: Vec<String> = tr["controls"]
+                .as_array()
+                .map(|a| {
+                    a.iter()
+                        .filter_map(|x| x.as_str().map(String::from))
+                        .collect()
+                })
+                .unwrap_or_default();
+            let t_end = *times.last().unwrap_or(&1.0);
+            for (ci, name) in names.iter().enumerate() {
+                let at = |t: f64| -> f64 {
+                    let k = times
+                        .iter()
+                        .rposition(|&s| s <= t)
+                        .unwrap_or(0)
+                        .min(times.len().saturating_sub(2));
+                    let s = (t - times[k]) / (times[k + 1] - times[k]);
+                    (1.0 - s) * rows[k][ci] + s * rows[k + 1][ci]
+                };
+                let samples: Vec<String> = (0..=8)
+                    .map(|i| format!("{:>8.3}", at(t_end * i as f64 / 8.0)))
+                    .collect();
+                println!(
+                    "    {name:<18} c(t) at t/T = 0, 1/8, ..., 1: {}",
+                    samples.join(" ")
+                );
+            }
+        }
+        summary.push(serde_json::json!({"case": c.label(), "run": r}));
+    }
+    let bytes = serde_json::to_vec_pretty(
+        &serde_json::json!({ "model": path.display().to_string(), "cases": summary }),
+    )?;
+    optcon::export::write_atomic(&out.join("sweep.json"), &bytes)?;
+    println!("wrote {}", out.join("sweep.json").display());
+    Ok(if failed > 0 {
         ExitCode::from(1)
     } else {
         ExitCode::SUCCESS

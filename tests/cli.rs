@@ -111,3 +111,53 @@ fn unknown_backend_and_criterion_are_errors() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("unknown criterion"));
 }
+
+#[cfg(feature = "ipopt")]
+#[test]
+fn a_sweep_writes_one_folder_per_case_and_a_rerun_skips_them() {
+    let dir = std::env::temp_dir().join(format!("optcon-sweep-{}", std::process::id()));
+    let run = || {
+        optcon()
+            .args([
+                "sweep",
+                "models/arm_sagittal.toml",
+                "--set",
+                "T=0.5:0.6:0.1",
+                "--criterion",
+                "cc",
+                "--jobs",
+                "2",
+                "--out",
+            ])
+            .arg(&dir)
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .output()
+            .unwrap()
+    };
+    let first = run();
+    assert!(
+        first.status.success(),
+        "{}",
+        String::from_utf8_lossy(&first.stderr)
+    );
+    let table = String::from_utf8_lossy(&first.stdout);
+    assert!(
+        table.contains("T=0.5") && table.contains("T=0.6") && table.contains("solved"),
+        "{table}"
+    );
+    for case in ["T=0.5", "T=0.6"] {
+        assert!(dir.join(case).join("solution.json").exists());
+    }
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("sweep.json")).unwrap()).unwrap();
+    assert_eq!(summary["cases"].as_array().unwrap().len(), 2);
+    assert_eq!(summary["cases"][1]["run"]["T"], 0.6);
+    let second = run();
+    let progress = String::from_utf8_lossy(&second.stderr);
+    assert_eq!(
+        progress.matches("already solved, skipped").count(),
+        2,
+        "{progress}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
