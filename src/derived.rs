@@ -21,6 +21,8 @@ pub struct PointSeries {
     pub vx: Vec<f64>,
     /// ẏ (m/s).
     pub vy: Vec<f64>,
+    /// Tangential speed |v| (m/s).
+    pub speed: Vec<f64>,
 }
 
 impl PointSeries {
@@ -29,6 +31,7 @@ impl PointSeries {
         self.y.push(p[1]);
         self.vx.push(v[0]);
         self.vy.push(v[1]);
+        self.speed.push(v[0].hypot(v[1]));
     }
 }
 
