@@ -6,7 +6,7 @@
 //! shape functions, so there is no quadrature error.
 
 use crate::basis::{slot_scale, HERMITE};
-use crate::grid::{Grid, Kind};
+use crate::grid::Grid;
 
 /// The five criteria.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -144,12 +144,7 @@ pub fn cost_matrix(grid: &Grid, criterion: Criterion) -> SymmetricTriplets {
             }
             for j in 0..grid.nt {
                 for i in 0..grid.nd {
-                    let idx = [
-                        grid.q(j, i, Kind::Value),
-                        grid.q(j, i, Kind::Rate),
-                        grid.q(j + 1, i, Kind::Value),
-                        grid.q(j + 1, i, Kind::Rate),
-                    ];
+                    let idx = grid.interval_vars(j, i);
                     for s in 0..4 {
                         for t in 0..=s {
                             m.add(idx[s], idx[t], local[s][t]);
@@ -267,12 +262,7 @@ pub fn cost_rows(grid: &Grid, criterion: Criterion) -> SquaredRows {
             let per_unit = h.powi(-order);
             for j in 0..grid.nt {
                 for i in 0..grid.nd {
-                    let idx = [
-                        grid.q(j, i, Kind::Value),
-                        grid.q(j, i, Kind::Rate),
-                        grid.q(j + 1, i, Kind::Value),
-                        grid.q(j + 1, i, Kind::Rate),
-                    ];
+                    let idx = grid.interval_vars(j, i);
                     for (xi, w) in gauss_legendre(points) {
                         let r = (w * h).sqrt() * per_unit;
                         rows.push(

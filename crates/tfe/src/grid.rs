@@ -61,6 +61,16 @@ impl Grid {
     pub fn q(&self, station: usize, dof: usize, kind: Kind) -> usize {
         2 * self.nd * station + 2 * dof + usize::from(kind == Kind::Rate)
     }
+    /// The four unknowns of coordinate `dof` on interval j, in the order of
+    /// the shape functions: `(q^j, q̇^j, q^{j+1}, q̇^{j+1})`.
+    pub fn interval_vars(&self, j: usize, dof: usize) -> [usize; 4] {
+        [
+            self.q(j, dof, Kind::Value),
+            self.q(j, dof, Kind::Rate),
+            self.q(j + 1, dof, Kind::Value),
+            self.q(j + 1, dof, Kind::Rate),
+        ]
+    }
     /// Index of control c at control station k in z.
     pub fn c(&self, station: usize, control: usize) -> usize {
         self.n_q() + self.nc * station + control

@@ -169,12 +169,7 @@ impl<D: Dynamics> ProblemBuilder<D> {
         let (j, xi) = if at_end { (g.nt - 1, 1.0) } else { (0, 0.0) };
         let w = crate::basis::StateWeights::at(xi, g.h());
         for i in 0..g.nd {
-            let idx = [
-                g.q(j, i, Kind::Value),
-                g.q(j, i, Kind::Rate),
-                g.q(j + 1, i, Kind::Value),
-                g.q(j + 1, i, Kind::Rate),
-            ];
+            let idx = g.interval_vars(j, i);
             let terms = idx.iter().zip(w.a).map(|(&k, a)| (k, a)).collect();
             let when = if at_end { "T" } else { "0" };
             self.equalities.push(LinearRow {

@@ -476,11 +476,7 @@ impl<D: Dynamics> Transcription<D> {
 
 /// Index in z of local slot `s` (q^j, q̇^j, q^{j+1}, q̇^{j+1}) of coordinate m in interval j.
 pub(crate) fn interval_var(g: &Grid, j: usize, m: usize, s: usize) -> usize {
-    g.q(
-        j + s / 2,
-        m,
-        if s % 2 == 0 { Kind::Value } else { Kind::Rate },
-    )
+    g.interval_vars(j, m)[s]
 }
 
 /// Position of that slot inside the interval's contiguous block of 4 N_d unknowns.
