@@ -25,6 +25,7 @@
 //!     starts: 1,
 //!     options: nlp::Options::default(),
 //!     progress: false,
+//!     force: false,
 //! };
 //! let solved = solve_case(&case).unwrap();
 //! println!("{}: Π_cc = {}", solved.run.status, solved.run.costs.cc);
@@ -32,6 +33,7 @@
 #![warn(missing_docs)]
 
 pub mod backends;
+pub mod compare;
 pub mod derived;
 pub mod export;
 pub mod model;
@@ -59,6 +61,18 @@ pub enum Error {
     /// Writing results.
     #[error("{0}")]
     Io(#[from] std::io::Error),
+    /// The problem is beyond what the backend says it can take.
+    #[error("{backend} refuses a problem of {n_vars} variables (its limit is {max_vars}){estimate}; force it to try anyway")]
+    TooLarge {
+        /// Backend name.
+        backend: String,
+        /// Variables of the problem.
+        n_vars: usize,
+        /// The backend's limit.
+        max_vars: usize,
+        /// The backend's estimate, as text.
+        estimate: String,
+    },
 }
 
 /// The native library versions seen by pkg-config when this binary was built.

@@ -93,6 +93,35 @@ enum Command {
         #[arg(long)]
         out: PathBuf,
     },
+    /// Solve one model with several backends and compare the solutions.
+    Compare {
+        /// Model file (or the name of a shipped model).
+        model: String,
+        /// Backends, comma-separated, or all; the first is the reference.
+        #[arg(long, default_value = "all")]
+        backends: String,
+        /// Criterion, or all (the model's list).
+        #[arg(long, default_value = "all")]
+        criterion: String,
+        /// N_t.
+        #[arg(long)]
+        nt: Option<usize>,
+        /// N_k.
+        #[arg(long)]
+        nk: Option<usize>,
+        /// OBJ or OBJ,STATES: relative objective and absolute q, qdot tolerances.
+        #[arg(long, default_value = "1e-6,1e-4")]
+        agree_tol: String,
+        /// Solve beyond a backend's size limit.
+        #[arg(long)]
+        force: bool,
+        /// Write the report as Markdown.
+        #[arg(long)]
+        report: Option<PathBuf>,
+        /// Write runs and comparison as JSON.
+        #[arg(long)]
+        json: Option<PathBuf>,
+    },
     /// Validate model files without solving.
     Check {
         /// Model files.
@@ -113,6 +142,26 @@ fn main() -> ExitCode {
 fn run(cli: Cli) -> Result<ExitCode> {
     match cli.command {
         Command::Check { files } => check(&files),
+        Command::Compare {
+            model,
+            backends,
+            criterion,
+            nt,
+            nk,
+            agree_tol,
+            force,
+            report,
+            json,
+        } => compare(
+            &model,
+            &backends,
+            &criterion,
+            GridOverride { nt, nk },
+            &agree_tol,
+            force,
+            report,
+            json,
+        ),
         Command::Sweep {
             model,
             settings,
@@ -199,6 +248,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 starts,
                 options,
                 progress: verbose,
+                force: false,
             };
             let solved = solve_case(&case)?;
             let r = &solved.run;
@@ -470,5 +520,90 @@ fn sweep(
         ExitCode::from(1)
     } else {
         ExitCode::SUCCESS
+    })
+}
+
+/// Solves one model's criteria with several backends and prints the comparison.
+#[allow(clippy::too_many_arguments)]
+fn compare(
+    model: &str,
+    backends: &str,
+    criterion: &str,
+    grid: GridOverride,
+    agree_tol: &str,
+    force: bool,
+    report: Option<PathBuf>,
+    json: Option<PathBuf>,
+) -> Result<ExitCode> {
+    use optcon::compare::{compare_all, markdown_report, text_report, Tolerances};
+    let tol = Tolerances::parse(agree_tol).map_err(anyhow::Error::msg)?;
+    let backends = optcon::parse_backends(backends).map_err(anyhow::Error::msg)?;
+    let path = optcon::resolve_model(model);
+    let file = mechanics::load(&path)?;
+    let criteria: Vec<Criterion> = match criterion {
+        "all" => file
+            .problem
+            .criteria
+            .iter()
+            .map(|c| c.parse())
+            .collect::<Result<_, _>>()
+            .map_err(anyhow::Error::msg)?,
+        c => vec![c.parse().map_err(anyhow::Error::msg)?],
+    };
+    let options = Options {
+        constraint_tolerance: Some(1e-8),
+        max_iterations: Some(3000),
+        ..Options::default()
+    };
+    let mut runs = Vec::new();
+    println!("{}", optcon::tables::solve_header());
+    for &c in &criteria {
+        for &b in &backends {
+            if let nlp::Availability::Unavailable { reason } = b.availability() {
+                println!("{b}: unavailable: {reason}");
+                continue;
+            }
+            let case = Case {
+                model: &file,
+                variant: None,
+                criterion: c,
+                backend: b,
+                grid,
+                starts: 1,
+                options: options.clone(),
+                progress: false,
+                force,
+            };
+            match solve_case(&case) {
+                Ok(s) => {
+                    println!("{}", optcon::tables::solve_line(&s.run));
+                    runs.push(s.run);
+                }
+                Err(e @ optcon::Error::TooLarge { .. }) => println!("refused: {e}"),
+                Err(e) => return Err(e.into()),
+            }
+        }
+    }
+    let comparisons = compare_all(&runs, &tol);
+    println!("\n{}", text_report(&comparisons, &tol));
+    if let Some(p) = &report {
+        optcon::export::write_atomic(p, markdown_report(&comparisons, &tol).as_bytes())?;
+        println!("wrote {}", p.display());
+    }
+    if let Some(p) = &json {
+        let bytes = serde_json::to_vec_pretty(
+            &serde_json::json!({ "runs": runs, "comparison": comparisons }),
+        )?;
+        optcon::export::write_atomic(p, &bytes)?;
+        println!("wrote {}", p.display());
+    }
+    let all_agree = comparisons
+        .iter()
+        .flat_map(|c| &c.pairs)
+        .all(|p| p.verdict == "agree");
+    Ok(if all_agree {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
     })
 }

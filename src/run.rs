@@ -31,6 +31,8 @@ pub struct Case<'a> {
     pub options: Options,
     /// Print every iteration on standard error.
     pub progress: bool,
+    /// Solve even beyond the backend's size limit.
+    pub force: bool,
 }
 
 /// The five cost terms of a solution.
@@ -186,6 +188,25 @@ pub fn solve_case(case: &Case) -> Result<Solved, Error> {
     let built = Instant::now();
     let mut problem = transcribe(case.model, &spec, case.criterion, case.grid)?;
     let build_s = built.elapsed().as_secs_f64();
+    if let Some(max_vars) = solver.capabilities().max_vars {
+        let n_vars = problem.n_vars();
+        if n_vars > max_vars && !case.force {
+            let estimate = match solver.estimate(n_vars, problem.n_constraints()) {
+                Some(e) => format!(
+                    ": about {:.0} MiB and {:.2} s per iteration",
+                    e.bytes / 1048576.0,
+                    e.seconds_per_iteration
+                ),
+                None => String::new(),
+            };
+            return Err(Error::TooLarge {
+                backend: case.backend.to_string(),
+                n_vars,
+                max_vars,
+                estimate,
+            });
+        }
+    }
     let base = problem.initial().to_vec();
 
     let starts = case.starts.max(1);

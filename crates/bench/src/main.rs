@@ -1,12 +1,15 @@
 //! The optcon bench: solves every model and criterion with the chosen
 //! backends and prints, per model and backend, one line per solve, the
-//! thesis' table of cost terms and the colinearity table of the movements.
+//! thesis' table of cost terms and the colinearity table of the movements;
+//! with several backends, the comparison report.
 //!
-//! `cargo run --release -p bench -- --backend ipopt [--model NAME]...
-//! [--criterion cc|ct|qj|qa|qv|all] [--nt N] [--nk N] [--json FILE]`
+//! `cargo run --release -p bench -- --backend ipopt|nlopt|sqp|all [--model NAME]...
+//! [--criterion cc|ct|qj|qa|qv|all] [--nt N | --grid 16,32,64] [--nk N] [--json FILE]
+//! [--report FILE.md] [--agree-tol OBJ[,STATES]]`
 
 use anyhow::{bail, Context, Result};
 use clap::Parser;
+use optcon::compare::{compare_all, markdown_report, text_report, Comparison, Tolerances};
 use optcon::tables::{
     colinearity, colinearity_table, cost_table, solve_header, solve_line, Colinearity,
 };
@@ -32,8 +35,11 @@ struct Args {
     #[arg(long, default_value = "all")]
     criterion: String,
     /// Number of state intervals N_t (default: the model file's).
-    #[arg(long)]
+    #[arg(long, conflicts_with = "grid")]
     nt: Option<usize>,
+    /// Several N_t, comma-separated (N_k = N_t + 1 unless --nk is given).
+    #[arg(long, value_delimiter = ',')]
+    grid: Vec<usize>,
     /// Number of control stations N_k (default: the model file's).
     #[arg(long)]
     nk: Option<usize>,
@@ -46,9 +52,18 @@ struct Args {
     /// Convergence tolerance (the backend's default if absent).
     #[arg(long)]
     tol: Option<f64>,
+    /// Agreement between backends: OBJ or OBJ,STATES (relative objective, absolute q and qdot).
+    #[arg(long, default_value = "1e-6,1e-4")]
+    agree_tol: String,
+    /// Solve even where a backend's capabilities say the problem is too large.
+    #[arg(long)]
+    force: bool,
     /// Write every run and table as JSON.
     #[arg(long)]
     json: Option<PathBuf>,
+    /// Write the comparison report as Markdown.
+    #[arg(long)]
+    report: Option<PathBuf>,
 }
 
 #[derive(Serialize)]
@@ -62,6 +77,8 @@ struct Output {
     runs: Vec<Run>,
     colinearity: Vec<Colinearity>,
     backends: BTreeMap<String, BackendInfo>,
+    comparison: Vec<Comparison>,
+    refused: Vec<String>,
 }
 
 fn model_paths(names: &[String]) -> Result<Vec<PathBuf>> {
@@ -88,6 +105,30 @@ fn main() -> std::process::ExitCode {
     }
 }
 
+fn print_run(r: &Run) {
+    println!("{}", solve_line(r));
+    if !r.succeeded() && !r.status_message.is_empty() {
+        println!("    {}", r.status_message);
+    }
+    if !r.outputs.is_empty() {
+        let items: Vec<String> = r
+            .outputs
+            .iter()
+            .map(|(k, v)| format!("{k} = {v:.4}"))
+            .collect();
+        println!("    outputs: {}", items.join(", "));
+    }
+    for w in &r.warnings {
+        println!("    warning: {w}");
+    }
+    if r.distinct_optima > 1 {
+        println!(
+            "    {} distinct local optima among {} starts; the best is kept",
+            r.distinct_optima, r.starts
+        );
+    }
+}
+
 fn run(args: Args) -> Result<()> {
     let backends = parse_backends(&args.backend).map_err(anyhow::Error::msg)?;
     let only: Option<Criterion> = match args.criterion.as_str() {
@@ -97,18 +138,21 @@ fn run(args: Args) -> Result<()> {
     if args.starts == 0 {
         bail!("--starts must be at least 1");
     }
-    let mut options = nlp::Options {
+    let tol = Tolerances::parse(&args.agree_tol).map_err(anyhow::Error::msg)?;
+    let options = nlp::Options {
         tolerance: args.tol,
+        constraint_tolerance: Some(1e-8),
+        max_iterations: Some(3000),
         ..nlp::Options::default()
     };
     options.validate()?;
-    options.max_iterations = Some(3000);
-    options.constraint_tolerance = Some(1e-8);
 
     let mut out = Output {
         runs: Vec::new(),
         colinearity: Vec::new(),
         backends: BTreeMap::new(),
+        comparison: Vec::new(),
+        refused: Vec::new(),
     };
     let mut usable: Vec<Backend> = Vec::new();
     for b in &backends {
@@ -135,9 +179,19 @@ fn run(args: Args) -> Result<()> {
         bail!("none of the requested backends can run here");
     }
 
-    let grid = GridOverride {
-        nt: args.nt,
-        nk: args.nk,
+    let grids: Vec<GridOverride> = if args.grid.is_empty() {
+        vec![GridOverride {
+            nt: args.nt,
+            nk: args.nk,
+        }]
+    } else {
+        args.grid
+            .iter()
+            .map(|&nt| GridOverride {
+                nt: Some(nt),
+                nk: Some(args.nk.unwrap_or(nt + 1)),
+            })
+            .collect()
     };
     let models = model_paths(&args.models)?
         .iter()
@@ -149,74 +203,81 @@ fn run(args: Args) -> Result<()> {
         if !args.no_variants {
             problems.extend(model.problem.variants.iter().map(Some));
         }
-        for &backend in &usable {
-            println!("\n== {} ({}) with {backend}", model.name, model.title);
-            println!("{}", solve_header());
-            for variant in &problems {
-                let criteria = variant
-                    .and_then(|v| v.criteria.clone())
-                    .unwrap_or_else(|| model.problem.criteria.clone());
-                let mut runs: Vec<Run> = Vec::new();
-                for name in criteria {
-                    let criterion: Criterion = name.parse().map_err(anyhow::Error::msg)?;
-                    if only.is_some_and(|c| c != criterion) {
-                        continue;
+        for grid in &grids {
+            for &backend in &usable {
+                println!("\n== {} ({}) with {backend}", model.name, model.title);
+                println!("{}", solve_header());
+                for variant in &problems {
+                    let criteria = variant
+                        .and_then(|v| v.criteria.clone())
+                        .unwrap_or_else(|| model.problem.criteria.clone());
+                    let mut runs: Vec<Run> = Vec::new();
+                    for name in criteria {
+                        let criterion: Criterion = name.parse().map_err(anyhow::Error::msg)?;
+                        if only.is_some_and(|c| c != criterion) {
+                            continue;
+                        }
+                        let case = Case {
+                            model,
+                            variant: *variant,
+                            criterion,
+                            backend,
+                            grid: *grid,
+                            starts: args.starts,
+                            options: options.clone(),
+                            progress: false,
+                            force: args.force,
+                        };
+                        let s = match solve_case(&case) {
+                            Ok(s) => s,
+                            Err(e @ optcon::Error::TooLarge { .. }) => {
+                                let line = format!("{} {name} {backend}: {e}", model.name);
+                                println!("    refused: {line}");
+                                out.refused.push(line);
+                                continue;
+                            }
+                            Err(e) => {
+                                return Err(e).with_context(|| {
+                                    format!("{} / {name} / {backend}", model.name)
+                                })
+                            }
+                        };
+                        print_run(&s.run);
+                        total += 1;
+                        solved += usize::from(s.run.succeeded());
+                        runs.push(s.run);
                     }
-                    let case = Case {
-                        model,
-                        variant: *variant,
-                        criterion,
-                        backend,
-                        grid,
-                        starts: args.starts,
-                        options: options.clone(),
-                        progress: false,
-                    };
-                    let s = solve_case(&case)
-                        .with_context(|| format!("{} / {name} / {backend}", model.name))?;
-                    println!("{}", solve_line(&s.run));
-                    if !s.run.succeeded() && !s.run.status_message.is_empty() {
-                        println!("    {}", s.run.status_message);
+                    if variant.is_none() && runs.len() > 1 {
+                        let refs: Vec<&Run> = runs.iter().collect();
+                        println!("\ncost terms of each solution (* = smallest in its column)");
+                        print!("{}", cost_table(&refs));
+                        let ok: Vec<&Run> = runs.iter().filter(|r| r.succeeded()).collect();
+                        if let Some(c) = colinearity(&ok) {
+                            println!(
+                                "\ncolinearity gamma_ij of the state vectors Q (thesis Eq. 3.4)"
+                            );
+                            print!("{}", colinearity_table(&c));
+                            out.colinearity.push(c);
+                        }
+                        println!();
                     }
-                    if !s.run.outputs.is_empty() {
-                        let items: Vec<String> = s
-                            .run
-                            .outputs
-                            .iter()
-                            .map(|(k, v)| format!("{k} = {v:.4}"))
-                            .collect();
-                        println!("    outputs: {}", items.join(", "));
-                    }
-                    for w in &s.run.warnings {
-                        println!("    warning: {w}");
-                    }
-                    if s.run.distinct_optima > 1 {
-                        println!(
-                            "    {} distinct local optima among {} starts; the best is kept",
-                            s.run.distinct_optima, s.run.starts
-                        );
-                    }
-                    total += 1;
-                    solved += usize::from(s.run.succeeded());
-                    runs.push(s.run);
+                    out.runs.extend(runs);
                 }
-                if variant.is_none() && runs.len() > 1 {
-                    let refs: Vec<&Run> = runs.iter().collect();
-                    println!("\ncost terms of each solution (* = smallest in its column)");
-                    print!("{}", cost_table(&refs));
-                    let ok: Vec<&Run> = runs.iter().filter(|r| r.succeeded()).collect();
-                    if let Some(c) = colinearity(&ok) {
-                        println!("\ncolinearity gamma_ij of the state vectors Q (thesis Eq. 3.4)");
-                        print!("{}", colinearity_table(&c));
-                        out.colinearity.push(c);
-                    }
-                    println!();
-                }
-                out.runs.extend(runs);
             }
         }
     }
     println!("\n{solved} of {total} solves converged");
+    if usable.len() > 1 {
+        out.comparison = compare_all(&out.runs, &tol);
+        println!("\n{}", text_report(&out.comparison, &tol));
+        if let Some(path) = &args.report {
+            optcon::export::write_atomic(path, markdown_report(&out.comparison, &tol).as_bytes())
+                .with_context(|| format!("writing {}", path.display()))?;
+            println!("wrote {}", path.display());
+        }
+    } else if args.report.is_some() {
+        println!("--report needs at least two available backends; none written");
+    }
     if let Some(path) = &args.json {
         let bytes = serde_json::to_vec_pretty(&out)?;
         optcon::export::write_atomic(path, &bytes)

@@ -57,4 +57,6 @@ pub use check::{check_derivatives, CheckOptions, DerivativeReport, EntryError};
 pub use observe::{IterInfo, NoObserver, Observer};
 pub use options::{HessianMode, NativeValue, Options, OptionsError};
 pub use problem::{max_violation, EvalError, Nlp};
-pub use solution::{Availability, Capabilities, Solution, SolveError, Solver, Status, StatusKind};
+pub use solution::{
+    Availability, Capabilities, Estimate, Solution, SolveError, Solver, Status, StatusKind,
+};

@@ -170,6 +170,15 @@ pub struct Capabilities {
     pub thread_safe: bool,
 }
 
+/// What a solve of a given size is expected to need.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Estimate {
+    /// Memory (bytes).
+    pub bytes: f64,
+    /// Time per iteration (s), rough.
+    pub seconds_per_iteration: f64,
+}
+
 /// A solver backend.
 pub trait Solver {
     /// Short stable name (`"ipopt"`).
@@ -178,6 +187,12 @@ pub trait Solver {
     fn availability(&self) -> Availability;
     /// What it can take.
     fn capabilities(&self) -> Capabilities;
+    /// The memory and time a problem of `n_vars` variables and
+    /// `n_constraints` rows is expected to need, where the backend can say.
+    fn estimate(&self, n_vars: usize, n_constraints: usize) -> Option<Estimate> {
+        let _ = (n_vars, n_constraints);
+        None
+    }
     /// Solves `nlp` from its initial point, reporting every iteration to `observer`.
     fn solve_observed(
         &self,
