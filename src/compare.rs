@@ -389,7 +389,7 @@ mod tests {
         let b = run("nlopt", "solved", 1.5, 1e-2, vec![0.1; 4]);
         let c = compare(&[&a, &b], &Tolerances::default()).unwrap();
         assert_eq!(c.pairs[0].better.as_deref(), Some("ipopt"));
-        assert!(text_report(&[c.clone()], &Tolerances::default())
+        assert!(text_report(std::slice::from_ref(&c), &Tolerances::default())
             .contains("disagree; better: ipopt  <-- "));
         assert!(
             markdown_report(&[c], &Tolerances::default()).contains("**disagree** (better: ipopt)")
