@@ -25,6 +25,7 @@ fn solve(backend: optcon::Backend, criterion: Criterion, variant: Option<&str>) 
         starts: 1,
         options: options(),
         progress: false,
+        force: false,
     };
     solve_case(&case).unwrap()
 }
@@ -125,6 +126,7 @@ fn without_the_torque_bounds_the_zero_acceleration_variant_solves() {
             starts: 1,
             options: options(),
             progress: false,
+            force: false,
         };
         let s = solve_case(&case).unwrap();
         assert!(s.run.succeeded(), "{b}: {}", s.run.status);
@@ -150,6 +152,7 @@ fn a_multistart_keeps_the_best_and_counts_optima() {
             starts: 3,
             options: options(),
             progress: false,
+            force: false,
         };
         let s = solve_case(&case).unwrap();
         let single = solve(b, Criterion::Ct, None);

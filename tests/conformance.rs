@@ -27,6 +27,7 @@ fn every_backend_solves_every_model_and_criterion() {
                     starts: 1,
                     options: options(),
                     progress: false,
+                    force: false,
                 };
                 let s = solve_case(&case).unwrap();
                 let r = &s.run;

@@ -28,6 +28,7 @@ fn solve(name: &str, criterion: Criterion, variant: Option<&str>, starts: usize)
                 starts,
                 options: options(),
                 progress: false,
+                force: false,
             };
             solve_case(&case).unwrap()
         })
