@@ -11,17 +11,26 @@ struct Native {
     debian: &'static str,
 }
 
-const NATIVE: &[Native] = &[Native {
-    feature: "CARGO_FEATURE_IPOPT",
-    pkg: "ipopt",
-    env: "OPTCON_BUILD_IPOPT_VERSION",
-    debian: "coinor-libipopt-dev",
-}];
+const NATIVE: &[Native] = &[
+    Native {
+        feature: "CARGO_FEATURE_IPOPT",
+        pkg: "ipopt",
+        env: "OPTCON_BUILD_IPOPT_VERSION",
+        debian: "coinor-libipopt-dev",
+    },
+    Native {
+        feature: "CARGO_FEATURE_NLOPT",
+        pkg: "nlopt",
+        env: "OPTCON_BUILD_NLOPT_VERSION",
+        debian: "libnlopt-dev",
+    },
+];
 
 fn main() {
     println!("cargo:rerun-if-changed=build.rs");
     println!("cargo:rerun-if-env-changed=PKG_CONFIG_PATH");
     println!("cargo:rerun-if-env-changed=IPOPT_DIR");
+    println!("cargo:rerun-if-env-changed=NLOPT_DIR");
     let mut missing = Vec::new();
     for lib in NATIVE {
         let enabled = std::env::var_os(lib.feature).is_some();
@@ -34,7 +43,8 @@ fn main() {
             Err(e) => {
                 println!("cargo:rustc-env={}=not found", lib.env);
                 // IPOPT_DIR is the documented way around pkg-config for Ipopt.
-                let overridden = lib.pkg == "ipopt" && std::env::var_os("IPOPT_DIR").is_some();
+                let overridden = (lib.pkg == "ipopt" && std::env::var_os("IPOPT_DIR").is_some())
+                    || (lib.pkg == "nlopt" && std::env::var_os("NLOPT_DIR").is_some());
                 if enabled && !overridden {
                     let first = e.to_string().lines().next().unwrap_or_default().to_string();
                     missing.push(format!(

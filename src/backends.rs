@@ -37,7 +37,12 @@ impl Backend {
             Backend::Ipopt => {
                 Err("built without the `ipopt` feature (needs Debian's coinor-libipopt-dev)".into())
             }
-            Backend::Slsqp => Err("the NLopt SLSQP backend is not part of this version yet".into()),
+            #[cfg(feature = "nlopt")]
+            Backend::Slsqp => Ok(Box::new(nlopt::Slsqp)),
+            #[cfg(not(feature = "nlopt"))]
+            Backend::Slsqp => {
+                Err("built without the `nlopt` feature (needs Debian's libnlopt-dev)".into())
+            }
             Backend::Sqp => Err("the pure-Rust SQP backend is not part of this version yet".into()),
         }
     }

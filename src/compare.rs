@@ -96,6 +96,8 @@ pub struct Pair {
     pub verdict: String,
     /// The better solution when they disagree or one failed (lower objective at feasibility).
     pub better: Option<String>,
+    /// Why they disagree, in words (empty when they agree).
+    pub reason: String,
 }
 
 /// One case across backends.
@@ -138,6 +140,33 @@ fn better(a: &Run, b: &Run) -> Option<String> {
         (true, false) => Some(a.backend.clone()),
         (false, true) => Some(b.backend.clone()),
         (false, false) => None,
+    }
+}
+
+fn reason(verdict: &str, a: &Run, b: &Run, rel: f64, tol: &Tolerances) -> String {
+    let infeasible = |r: &Run| {
+        (r.max_violation > FEASIBLE).then(|| {
+            format!(
+                "{} is infeasible (max violation {:.1e})",
+                r.backend, r.max_violation
+            )
+        })
+    };
+    match verdict {
+        "agree" => String::new(),
+        "disagree" if rel <= tol.objective => format!(
+            "the objectives agree ({rel:.1e}) but the states do not: the optimum is flat along some direction, so the trajectory is weakly determined at this tolerance"
+        ),
+        "disagree" => {
+            let worse = if a.objective > b.objective { a } else { b };
+            infeasible(a).or_else(|| infeasible(b)).unwrap_or_else(|| {
+                format!("{} stopped {rel:.1e} higher: an early stop on its own termination test, or another local optimum", worse.backend)
+            })
+        }
+        _ => {
+            let failed: Vec<String> = [a, b].iter().filter(|r| !r.succeeded()).map(|r| format!("{} ended {}", r.backend, r.status)).collect();
+            failed.join("; ")
+        }
     }
 }
 
@@ -184,6 +213,7 @@ pub fn compare(runs: &[&Run], tol: &Tolerances) -> Option<Comparison> {
                 max_dq,
                 max_dqdot,
                 max_dc,
+                reason: reason(verdict, reference, o, objective_rel_diff, tol),
                 time_ratio: o.wall_s / reference.wall_s.max(1e-12),
                 iteration_ratio: o.iterations as f64 / reference.iterations.max(1) as f64,
                 verdict: verdict.to_string(),
@@ -264,11 +294,17 @@ pub fn text_report(cs: &[Comparison], tol: &Tolerances) -> String {
                 .map(|b| format!("; better: {b}"))
                 .unwrap_or_default();
             let shout = if p.verdict == "agree" { "" } else { "  <-- " };
+            let reason = if p.reason.is_empty() {
+                String::new()
+            } else {
+                format!("      ({})\n", p.reason)
+            };
             let _ = writeln!(
                 out,
                 "  {} vs {}: {}{better}{shout}; rel objective diff {:.2e}, max |dq| {:.2e}, max |dqdot| {:.2e}, max |dc| {:.2e}; time ratio {:.2}, iteration ratio {:.2}",
                 p.other, p.reference, p.verdict, p.objective_rel_diff, p.max_dq, p.max_dqdot, p.max_dc, p.time_ratio, p.iteration_ratio
             );
+            out.push_str(&reason);
         }
     }
     let (agree, total) = cs.iter().flat_map(|c| &c.pairs).fold((0, 0), |(a, t), p| {
@@ -296,7 +332,7 @@ pub fn markdown_report(cs: &[Comparison], tol: &Tolerances) -> String {
                 Some(p) => {
                     let v = match (&p.verdict[..], &p.better) {
                         ("agree", _) => "agree".to_string(),
-                        (v, Some(b)) => format!("**{v}** (better: {b})"),
+                        (v, Some(b)) => format!("**{v}** (better: {b}; {})", p.reason),
                         (v, None) => format!("**{v}**"),
                     };
                     (
@@ -389,10 +425,12 @@ mod tests {
         let b = run("nlopt", "solved", 1.5, 1e-2, vec![0.1; 4]);
         let c = compare(&[&a, &b], &Tolerances::default()).unwrap();
         assert_eq!(c.pairs[0].better.as_deref(), Some("ipopt"));
-        assert!(text_report(std::slice::from_ref(&c), &Tolerances::default())
-            .contains("disagree; better: ipopt  <-- "));
         assert!(
-            markdown_report(&[c], &Tolerances::default()).contains("**disagree** (better: ipopt)")
+            text_report(std::slice::from_ref(&c), &Tolerances::default())
+                .contains("disagree; better: ipopt  <-- ")
+        );
+        assert!(
+            markdown_report(&[c], &Tolerances::default()).contains("**disagree** (better: ipopt; nlopt is infeasible (max violation 1.0e-2))")
         );
     }
 

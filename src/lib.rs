@@ -77,7 +77,11 @@ pub enum Error {
 
 /// The native library versions seen by pkg-config when this binary was built.
 pub fn build_versions() -> String {
-    format!("ipopt {}", env!("OPTCON_BUILD_IPOPT_VERSION"))
+    format!(
+        "ipopt {}, nlopt {}",
+        env!("OPTCON_BUILD_IPOPT_VERSION"),
+        env!("OPTCON_BUILD_NLOPT_VERSION")
+    )
 }
 
 /// Where the shipped models live.
