@@ -21,16 +21,25 @@ fn fits(backend: optcon::Backend, n_vars: usize) -> bool {
 #[test]
 fn every_backend_solves_every_model_and_criterion() {
     let backends = available_backends();
-    assert!(!backends.is_empty() || cfg!(not(feature = "ipopt")), "no backend is available in this build");
+    assert!(
+        !backends.is_empty() || cfg!(not(feature = "ipopt")),
+        "no backend is available in this build"
+    );
     for path in model_files() {
         let model = mechanics::load(&path).unwrap();
         for name in &model.problem.criteria {
             let criterion: Criterion = name.parse().unwrap();
-            let n_vars = optcon::transcribe(&model, &model.problem, criterion, GridOverride::default()).unwrap().n_vars();
+            let n_vars =
+                optcon::transcribe(&model, &model.problem, criterion, GridOverride::default())
+                    .unwrap()
+                    .n_vars();
             let mut reference: Option<Run> = None;
             for &b in &backends {
                 if !fits(b, n_vars) {
-                    eprintln!("{} {name}: {n_vars} variables is beyond {b}'s size limit; not run", model.name);
+                    eprintln!(
+                        "{} {name}: {n_vars} variables is beyond {b}'s size limit; not run",
+                        model.name
+                    );
                     continue;
                 }
                 let case = Case {
@@ -46,8 +55,20 @@ fn every_backend_solves_every_model_and_criterion() {
                 };
                 let s = solve_case(&case).unwrap();
                 let r = s.run;
-                assert!(r.succeeded(), "{} {name} {b}: {} ({}) {}", model.name, r.status, r.raw_status, r.status_message);
-                assert!(r.max_violation < 1e-6, "{} {name} {b}: violation {}", model.name, r.max_violation);
+                assert!(
+                    r.succeeded(),
+                    "{} {name} {b}: {} ({}) {}",
+                    model.name,
+                    r.status,
+                    r.raw_status,
+                    r.status_message
+                );
+                assert!(
+                    r.max_violation < 1e-6,
+                    "{} {name} {b}: violation {}",
+                    model.name,
+                    r.max_violation
+                );
                 let alpha = model.problem.weights.get(name).unwrap();
                 let own = r.costs.to_array()[criterion.index()];
                 assert!(
