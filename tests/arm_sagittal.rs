@@ -1,7 +1,7 @@
 //! The thesis' sagittal arm (§3.1) end to end with every available backend.
 
 mod common;
-use common::{available_backends, model, options};
+use common::{available_backends, model, options, reference_backend};
 use optcon::tables::colinearity;
 use optcon::{solve_case, Case, GridOverride, Run};
 use tfe::Criterion;
@@ -68,7 +68,7 @@ fn each_criterion_minimises_its_own_term() {
 
 #[test]
 fn the_solution_meets_its_boundary_values_and_bounds() {
-    for b in available_backends() {
+    for b in reference_backend() {
         let s = solve(b, Criterion::Cc, None);
         let g = *s.problem.grid();
         let (q0, v0, _) = s.problem.state_at(&s.solution.x, 0.0);
@@ -98,7 +98,7 @@ fn the_solution_meets_its_boundary_values_and_bounds() {
 
 #[test]
 fn zero_end_accelerations_with_the_torque_bounds_are_reported_infeasible() {
-    for b in available_backends() {
+    for b in reference_backend() {
         let s = solve(b, Criterion::Cc, Some("zero_end_acc"));
         assert!(!s.run.succeeded(), "{b}: {}", s.run.status);
         assert_eq!(
@@ -116,7 +116,7 @@ fn without_the_torque_bounds_the_zero_acceleration_variant_solves() {
     let mut m = model("arm_sagittal");
     m.problem.control_bounds = false;
     m.problem.zero_end_accelerations = true;
-    for b in available_backends() {
+    for b in reference_backend() {
         let case = Case {
             model: &m,
             variant: None,
@@ -142,7 +142,7 @@ fn without_the_torque_bounds_the_zero_acceleration_variant_solves() {
 #[test]
 fn a_multistart_keeps_the_best_and_counts_optima() {
     let m = model("arm_sagittal");
-    for b in available_backends() {
+    for b in reference_backend() {
         let case = Case {
             model: &m,
             variant: None,

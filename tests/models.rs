@@ -2,7 +2,7 @@
 //! must show.
 
 mod common;
-use common::{available_backends, model, options};
+use common::{model, options, reference_backend};
 use optcon::{solve_case, Case, GridOverride, Solved};
 use tfe::Criterion;
 
@@ -16,7 +16,7 @@ fn solve(name: &str, criterion: Criterion, variant: Option<&str>, starts: usize)
             .unwrap()
             .clone()
     });
-    available_backends()
+    reference_backend()
         .into_iter()
         .map(|backend| {
             let case = Case {

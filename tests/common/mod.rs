@@ -50,3 +50,9 @@ impl Lcg {
         ((self.0 >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
     }
 }
+
+/// The reference backend (the first available): model-behaviour tests use it,
+/// the conformance suite checks the others against it.
+pub fn reference_backend() -> Vec<Backend> {
+    available_backends().into_iter().take(1).collect()
+}
