@@ -429,9 +429,8 @@ mod tests {
             text_report(std::slice::from_ref(&c), &Tolerances::default())
                 .contains("disagree; better: ipopt  <-- ")
         );
-        assert!(
-            markdown_report(&[c], &Tolerances::default()).contains("**disagree** (better: ipopt; nlopt is infeasible (max violation 1.0e-2))")
-        );
+        assert!(markdown_report(&[c], &Tolerances::default())
+            .contains("**disagree** (better: ipopt; nlopt is infeasible (max violation 1.0e-2))"));
     }
 
     #[test]
