@@ -201,8 +201,8 @@ pub fn derive(
             }
             let total: f64 = impulses.iter().map(|(_, x)| x).sum();
             if total > 0.0 {
-                for (name, x) in &impulses {
-                    if act.entry(i, act.names.iter().position(|n| n == name).unwrap_or(0)) != 0.0 {
+                for (m, (name, x)) in impulses.iter().enumerate() {
+                    if act.entry(i, m) != 0.0 {
                         d.outputs
                             .insert(format!("moment_share_{coord}_{name}"), x / total);
                     }
