@@ -52,6 +52,7 @@ mod observe;
 mod options;
 mod problem;
 mod solution;
+pub mod testing;
 
 pub use check::{check_derivatives, CheckOptions, DerivativeReport, EntryError};
 pub use observe::{IterInfo, NoObserver, Observer};
