@@ -40,26 +40,7 @@ fn to_index(what: &str, v: usize) -> Result<i32, SolveError> {
         .map_err(|_| problem(format!("{what} = {v} exceeds Ipopt's 32-bit index range")))
 }
 
-fn check_bounds(what: &str, lower: &[f64], upper: &[f64]) -> Result<(), SolveError> {
-    for (i, (&lo, &up)) in lower.iter().zip(upper).enumerate() {
-        if lo.is_nan() || up.is_nan() {
-            return Err(problem(format!(
-                "{what} bound {i} is NaN (lower {lo}, upper {up})"
-            )));
-        }
-        if lo > up {
-            return Err(problem(format!(
-                "{what} bound {i}: lower {lo} > upper {up}"
-            )));
-        }
-        if lo == f64::INFINITY || up == f64::NEG_INFINITY {
-            return Err(problem(format!(
-                "{what} bound {i} is infeasible (lower {lo}, upper {up})"
-            )));
-        }
-    }
-    Ok(())
-}
+use nlp::check_bounds;
 
 fn to_ipopt_bound(b: f64) -> f64 {
     b.clamp(-IPOPT_INFINITY, IPOPT_INFINITY)

@@ -54,26 +54,7 @@ fn problem(msg: String) -> SolveError {
     SolveError::Problem(msg)
 }
 
-fn check_bounds(what: &str, lower: &[f64], upper: &[f64]) -> Result<(), SolveError> {
-    for (i, (&lo, &up)) in lower.iter().zip(upper).enumerate() {
-        if lo.is_nan() || up.is_nan() {
-            return Err(problem(format!(
-                "{what} bound {i} is NaN (lower {lo}, upper {up})"
-            )));
-        }
-        if lo > up {
-            return Err(problem(format!(
-                "{what} bound {i}: lower {lo} > upper {up}"
-            )));
-        }
-        if lo == f64::INFINITY || up == f64::NEG_INFINITY {
-            return Err(problem(format!(
-                "{what} bound {i} is infeasible (lower {lo}, upper {up})"
-            )));
-        }
-    }
-    Ok(())
-}
+use nlp::check_bounds;
 
 impl ProblemData {
     /// Asks `nlp` for its data once and validates it.

@@ -76,3 +76,24 @@ pub fn max_violation(nlp: &dyn Nlp, x: &[f64]) -> Result<f64, EvalError> {
     let rows = (0..m).map(|i| over(g[i], gl[i], gu[i]));
     Ok(bounds.chain(rows).fold(0.0, f64::max))
 }
+
+/// Checks bound pairs before a solve: no NaN, `lower <= upper`, and no bound
+/// that no finite value meets (`lower = +∞` or `upper = −∞`). `what` names
+/// them in the message (`"variable"`, `"constraint"`).
+pub fn check_bounds(what: &str, lower: &[f64], upper: &[f64]) -> Result<(), crate::SolveError> {
+    let problem = |m: String| Err(crate::SolveError::Problem(m));
+    for (i, (&lo, &up)) in lower.iter().zip(upper).enumerate() {
+        if lo.is_nan() || up.is_nan() {
+            return problem(format!("{what} bound {i} is NaN (lower {lo}, upper {up})"));
+        }
+        if lo > up {
+            return problem(format!("{what} bound {i}: lower {lo} > upper {up}"));
+        }
+        if lo == f64::INFINITY || up == f64::NEG_INFINITY {
+            return problem(format!(
+                "{what} bound {i} is infeasible (lower {lo}, upper {up})"
+            ));
+        }
+    }
+    Ok(())
+}
