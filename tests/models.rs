@@ -112,14 +112,16 @@ fn the_jump_reports_liftoff_and_the_ground_force() {
         let vy = o["liftoff_com_vy"];
         assert!(vy > 0.0);
         assert!((o["jump_height"] - vy * vy / (2.0 * 9.81)).abs() < 1e-12);
-        // As the thesis poses it the ground pulls briefly; that is reported.
-        if o["toe_reaction_y_min"] < 0.0 {
-            assert!(s
-                .run
+        // As the thesis poses it the ground pulls briefly (−18 N at N_t = 32); that is reported.
+        assert!(o["toe_reaction_y_min"] < 0.0, "{o:?}");
+        assert!(
+            s.run
                 .warnings
                 .iter()
-                .any(|w| w.contains("ground must pull")));
-        }
+                .any(|w| w.contains("ground must pull")),
+            "{:?}",
+            s.run.warnings
+        );
     }
     for s in solve("high_jump", Criterion::Ct, Some("grf"), 1) {
         assert!(s.run.succeeded(), "{}", s.run.status);
@@ -145,20 +147,19 @@ fn the_jump_reports_liftoff_and_the_ground_force() {
 #[test]
 fn a_degenerate_weightlifting_optimum_is_reported() {
     // With the final velocities free, five torques can meet the five final
-    // positions while constant: Π_ct = 0. A multi-start finds it.
+    // positions while constant: Π_ct = 0. The single start finds a local
+    // optimum (5828); eight starts find the degenerate one, which is reported.
     for s in solve("weightlifting", Criterion::Ct, None, 8) {
         assert!(s.run.succeeded());
-        if s.run.costs.ct < 1e-6 {
-            assert!(
-                s.run
-                    .warnings
-                    .iter()
-                    .any(|w| w.contains("degenerate optimum")),
-                "{:?}",
-                s.run.warnings
-            );
-        } else {
-            assert!(s.run.distinct_optima >= 1);
-        }
+        assert!(s.run.costs.ct < 1e-6, "Π_ct = {}", s.run.costs.ct);
+        assert!(s.run.distinct_optima > 1);
+        assert!(
+            s.run
+                .warnings
+                .iter()
+                .any(|w| w.contains("degenerate optimum")),
+            "{:?}",
+            s.run.warnings
+        );
     }
 }
