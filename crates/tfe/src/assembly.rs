@@ -29,11 +29,22 @@ impl Local {
 }
 
 impl<D: Dynamics> Transcription<D> {
-    fn station_slice(&self, z: &[f64], j: usize) -> (Vec<f64>, Vec<f64>) {
+    /// q and q̇ at station j into the scratch space.
+    fn station_state(&self, z: &[f64], j: usize, l: &mut Local) {
         let g = &self.grid;
-        let q = (0..g.nd).map(|i| z[g.q(j, i, Kind::Value)]).collect();
-        let v = (0..g.nd).map(|i| z[g.q(j, i, Kind::Rate)]).collect();
-        (q, v)
+        for i in 0..g.nd {
+            l.q[i] = z[g.q(j, i, Kind::Value)];
+            l.v[i] = z[g.q(j, i, Kind::Rate)];
+        }
+    }
+
+    /// The most outputs of any station constraint (scratch sizing).
+    fn max_station_outputs(&self) -> usize {
+        self.station_constraints
+            .iter()
+            .map(|c| c.function.n_outputs())
+            .max()
+            .unwrap_or(0)
     }
 }
 
@@ -110,8 +121,8 @@ impl<D: Dynamics> Nlp for Transcription<D> {
         for &(ci, j) in &self.station_rows {
             let f = &self.station_constraints[ci].function;
             let n = f.n_outputs();
-            let (q, v) = self.station_slice(z, j);
-            f.eval(&q, &v, &mut out[row..row + n])?;
+            self.station_state(z, j, &mut l);
+            f.eval(&l.q, &l.v, &mut out[row..row + n])?;
             row += n;
         }
         for c in &self.collocation_constraints {
@@ -168,12 +179,13 @@ impl<D: Dynamics> Nlp for Transcription<D> {
             }
         }
         let n2 = 2 * nd;
+        let mut station_jac = vec![0.0; self.max_station_outputs() * n2];
         for &(ci, j) in &self.station_rows {
             let f = &self.station_constraints[ci].function;
             let n = f.n_outputs();
-            let (q, v) = self.station_slice(z, j);
-            let mut jac = vec![0.0; n * n2];
-            f.jacobian(&q, &v, &mut jac)?;
+            self.station_state(z, j, &mut l);
+            let jac = &mut station_jac[..n * n2];
+            f.jacobian(&l.q, &l.v, jac)?;
             // Station unknowns are interleaved (q1, q̇1, q2, …); the function's columns are (q…, v…).
             for k in 0..n {
                 for loc in 0..n2 {
@@ -241,15 +253,15 @@ impl<D: Dynamics> Nlp for Transcription<D> {
             }
         }
         let n2 = 2 * nd;
+        let mut h = vec![0.0; n2 * n2];
         let mut row = self.n_equilibrium_rows() + self.linear_rows.len();
         for &(ci, j) in &self.station_rows {
             let f = &self.station_constraints[ci].function;
             let n = f.n_outputs();
             let lam = &lambda[row..row + n];
             row += n;
-            let (q, v) = self.station_slice(z, j);
-            let mut h = vec![0.0; n2 * n2];
-            f.hessian(&q, &v, lam, &mut h)?;
+            self.station_state(z, j, &mut l);
+            f.hessian(&l.q, &l.v, lam, &mut h)?;
             // The station's block inside an interval block: interval j (offset 0) or, at the end, interval j − 1 (offset 2N_d).
             let (interval, offset) = if j < g.nt { (j, 0) } else { (j - 1, n2) };
             let slots = &self.hess_slots[interval];
