@@ -40,8 +40,6 @@ fn to_index(what: &str, v: usize) -> Result<i32, SolveError> {
         .map_err(|_| problem(format!("{what} = {v} exceeds Ipopt's 32-bit index range")))
 }
 
-use nlp::check_bounds;
-
 fn to_ipopt_bound(b: f64) -> f64 {
     b.clamp(-IPOPT_INFINITY, IPOPT_INFINITY)
 }
@@ -59,31 +57,17 @@ impl ProblemData {
         to_index("n_vars", n)?;
         to_index("n_constraints", m)?;
 
-        let (mut x_lower, mut x_upper) = (vec![f64::NEG_INFINITY; n], vec![f64::INFINITY; n]);
-        nlp.variable_bounds(&mut x_lower, &mut x_upper);
-        check_bounds("variable", &x_lower, &x_upper)?;
-        let (mut g_lower, mut g_upper) = (vec![f64::NEG_INFINITY; m], vec![f64::INFINITY; m]);
-        nlp.constraint_bounds(&mut g_lower, &mut g_upper);
-        check_bounds("constraint", &g_lower, &g_upper)?;
-
-        let mut x0 = vec![0.0; n];
-        nlp.initial_point(&mut x0);
-        if let Some(i) = x0.iter().position(|v| !v.is_finite()) {
-            return Err(problem(format!(
-                "initial point x[{i}] = {} is not finite",
-                x0[i]
-            )));
-        }
-
-        let jacobian = nlp.jacobian_structure();
+        let nlp::ProblemData {
+            mut x_lower,
+            mut x_upper,
+            mut g_lower,
+            mut g_upper,
+            x0,
+            jacobian,
+            hessian,
+            ..
+        } = nlp::ProblemData::gather(nlp, exact_hessian)?;
         to_index("Jacobian entries", jacobian.len())?;
-        for (k, &(r, c)) in jacobian.iter().enumerate() {
-            if r >= m || c >= n {
-                return Err(problem(format!(
-                    "Jacobian structure entry {k} = ({r}, {c}) is outside the {m} x {n} matrix"
-                )));
-            }
-        }
         let mut jacobian_ipopt: Vec<(i32, i32)> = jacobian
             .iter()
             .map(|&(r, c)| (r as i32, c as i32))
@@ -92,24 +76,7 @@ impl ProblemData {
             jacobian_ipopt.push((0, 0));
         }
 
-        let hessian = if exact_hessian {
-            nlp.hessian_structure()
-        } else {
-            Vec::new()
-        };
         to_index("Hessian entries", hessian.len())?;
-        for (k, &(r, c)) in hessian.iter().enumerate() {
-            if r >= n || c >= n {
-                return Err(problem(format!(
-                    "Hessian structure entry {k} = ({r}, {c}) is outside the {n} x {n} matrix"
-                )));
-            }
-            if r < c {
-                return Err(problem(format!(
-                    "Hessian structure entry {k} = ({r}, {c}) is not in the lower triangle (row >= col)"
-                )));
-            }
-        }
         let hessian_ipopt = hessian.iter().map(|&(r, c)| (r as i32, c as i32)).collect();
 
         for b in x_lower

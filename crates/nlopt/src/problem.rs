@@ -54,8 +54,6 @@ fn problem(msg: String) -> SolveError {
     SolveError::Problem(msg)
 }
 
-use nlp::check_bounds;
-
 impl ProblemData {
     /// Asks `nlp` for its data once and validates it.
     pub fn gather(nlp: &dyn Nlp) -> Result<ProblemData, SolveError> {
@@ -65,21 +63,15 @@ impl ProblemData {
                 "n = {n}, m = {m} exceed NLopt's 32-bit sizes"
             )));
         }
-        let (mut x_lower, mut x_upper) = (vec![f64::NEG_INFINITY; n], vec![f64::INFINITY; n]);
-        nlp.variable_bounds(&mut x_lower, &mut x_upper);
-        check_bounds("variable", &x_lower, &x_upper)?;
-        let (mut g_lower, mut g_upper) = (vec![f64::NEG_INFINITY; m], vec![f64::INFINITY; m]);
-        nlp.constraint_bounds(&mut g_lower, &mut g_upper);
-        check_bounds("constraint", &g_lower, &g_upper)?;
-
-        let mut x0 = vec![0.0; n];
-        nlp.initial_point(&mut x0);
-        if let Some(i) = x0.iter().position(|v| !v.is_finite()) {
-            return Err(problem(format!(
-                "initial point x[{i}] = {} is not finite",
-                x0[i]
-            )));
-        }
+        let nlp::ProblemData {
+            x_lower,
+            x_upper,
+            g_lower,
+            g_upper,
+            mut x0,
+            jacobian,
+            ..
+        } = nlp::ProblemData::gather(nlp, false)?;
         // NLopt refuses a starting point outside the bounds (NLOPT_INVALID_ARGS).
         let mut moved_into_bounds = 0;
         for ((x, &lo), &up) in x0.iter_mut().zip(&x_lower).zip(&x_upper) {
@@ -87,15 +79,6 @@ impl ProblemData {
             if projected != *x {
                 moved_into_bounds += 1;
                 *x = projected;
-            }
-        }
-
-        let jacobian = nlp.jacobian_structure();
-        for (k, &(r, c)) in jacobian.iter().enumerate() {
-            if r >= m || c >= n {
-                return Err(problem(format!(
-                    "Jacobian structure entry {k} = ({r}, {c}) is outside the {m} x {n} matrix"
-                )));
             }
         }
 

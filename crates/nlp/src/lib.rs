@@ -57,7 +57,7 @@ pub mod testing;
 pub use check::{check_derivatives, CheckOptions, DerivativeReport, EntryError};
 pub use observe::{IterInfo, NoObserver, Observer};
 pub use options::{HessianMode, NativeValue, Options, OptionsError};
-pub use problem::{check_bounds, max_violation, EvalError, Nlp};
+pub use problem::{check_bounds, max_violation, EvalError, Nlp, ProblemData};
 pub use solution::{
     Availability, Capabilities, Estimate, Solution, SolveError, Solver, Status, StatusKind,
 };

@@ -97,3 +97,88 @@ pub fn check_bounds(what: &str, lower: &[f64], upper: &[f64]) -> Result<(), crat
     }
     Ok(())
 }
+
+/// An [`Nlp`]'s data asked once and checked before a backend uses it:
+/// bounds (see [`check_bounds`]), a finite initial point, Jacobian entries
+/// inside the `m × n` matrix and Hessian entries inside the lower triangle.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ProblemData {
+    /// Variables.
+    pub n: usize,
+    /// Constraint rows.
+    pub m: usize,
+    /// `x_L`.
+    pub x_lower: Vec<f64>,
+    /// `x_U`.
+    pub x_upper: Vec<f64>,
+    /// `g_L`.
+    pub g_lower: Vec<f64>,
+    /// `g_U`.
+    pub g_upper: Vec<f64>,
+    /// The initial point.
+    pub x0: Vec<f64>,
+    /// Jacobian structure `(row, col)` as declared.
+    pub jacobian: Vec<(usize, usize)>,
+    /// Hessian structure (lower triangle); empty unless asked for.
+    pub hessian: Vec<(usize, usize)>,
+}
+
+impl ProblemData {
+    /// Asks `nlp` for its data (the Hessian structure only with `with_hessian`) and checks it.
+    pub fn gather(nlp: &dyn Nlp, with_hessian: bool) -> Result<ProblemData, crate::SolveError> {
+        let problem = |m: String| crate::SolveError::Problem(m);
+        let (n, m) = (nlp.n_vars(), nlp.n_constraints());
+        let (mut x_lower, mut x_upper) = (vec![f64::NEG_INFINITY; n], vec![f64::INFINITY; n]);
+        nlp.variable_bounds(&mut x_lower, &mut x_upper);
+        check_bounds("variable", &x_lower, &x_upper)?;
+        let (mut g_lower, mut g_upper) = (vec![f64::NEG_INFINITY; m], vec![f64::INFINITY; m]);
+        nlp.constraint_bounds(&mut g_lower, &mut g_upper);
+        check_bounds("constraint", &g_lower, &g_upper)?;
+        let mut x0 = vec![0.0; n];
+        nlp.initial_point(&mut x0);
+        if let Some(i) = x0.iter().position(|v| !v.is_finite()) {
+            return Err(problem(format!(
+                "initial point x[{i}] = {} is not finite",
+                x0[i]
+            )));
+        }
+        let jacobian = nlp.jacobian_structure();
+        if let Some((k, &(r, c))) = jacobian
+            .iter()
+            .enumerate()
+            .find(|(_, &(r, c))| r >= m || c >= n)
+        {
+            return Err(problem(format!(
+                "Jacobian structure entry {k} = ({r}, {c}) is outside the {m} x {n} matrix"
+            )));
+        }
+        let hessian = if with_hessian {
+            nlp.hessian_structure()
+        } else {
+            Vec::new()
+        };
+        for (k, &(r, c)) in hessian.iter().enumerate() {
+            if r >= n || c >= n {
+                return Err(problem(format!(
+                    "Hessian structure entry {k} = ({r}, {c}) is outside the {n} x {n} matrix"
+                )));
+            }
+            if r < c {
+                return Err(problem(format!(
+                    "Hessian structure entry {k} = ({r}, {c}) is not in the lower triangle (row >= col)"
+                )));
+            }
+        }
+        Ok(ProblemData {
+            n,
+            m,
+            x_lower,
+            x_upper,
+            g_lower,
+            g_upper,
+            x0,
+            jacobian,
+            hessian,
+        })
+    }
+}
