@@ -11,7 +11,7 @@
 //!
 //! are written once, generic over the scalar ([`ad::Real`]), so that exact
 //! first and second derivatives come from dual numbers rather than from any
-//! per-model derivation. Models are read from TOML files ([`file`]).
+//! per-model derivation. Models are read from TOML files ([`mod@file`]).
 #![warn(missing_docs)]
 
 pub mod actuation;
