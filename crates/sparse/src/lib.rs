@@ -1,0 +1,201 @@
+//! Sparse symmetric (indefinite) linear systems `K x = b` for the SQP's
+//! KKT matrices and least-squares multiplier estimates.
+//!
+//! A system is given once by its pattern ([`Pattern`], built from triplets in
+//! either triangle) and then by values in the triplets' order at every
+//! factorisation. Every implementation of [`Factor`] computes
+//!
+//! ```text
+//! P K Pᵀ = L D Lᵀ      (L unit lower triangular, D diagonal)
+//! ```
+//!
+//! with a fill-reducing ordering `P` (AMD) chosen once per pattern, the
+//! symbolic analysis (elimination tree, column counts) once per pattern and
+//! the numeric factorisation per call. Without pivoting, the factorisation
+//! exists for quasi-definite matrices `[H  Aᵀ; A  −D]` (`H` positive
+//! definite, `D` positive) in any order; [`Inertia`] counts the signs of `D`,
+//! which by Sylvester's law are the signs of `K`'s eigenvalues.
+//!
+//! Implementations ([`Kind`]):
+//! - [`Kind::Native`]: pure Rust, an up-looking LDLᵀ with dynamic
+//!   regularisation of pivots whose sign is not the expected one;
+//! - [`Kind::SuiteSparse`] (feature `suitesparse`): Debian's SuiteSparse LDL
+//!   and AMD, the same algorithm in C, which stops at an exactly zero pivot.
+//!
+//! ```
+//! use sparse::{Kind, Pattern, refine};
+//!
+//! // [[4, 1], [1, -2]]: one positive and one negative eigenvalue.
+//! let pattern = Pattern::new(2, &[(0, 0), (1, 0), (1, 1)]).unwrap();
+//! let values = [4.0, 1.0, -2.0];
+//! let mut factor = Kind::Native.factor(&pattern, None).unwrap();
+//! let inertia = factor.factor(&pattern.assemble(&values)).unwrap();
+//! assert_eq!((inertia.positive, inertia.negative), (1, 1));
+//! let mut x = [5.0, -1.0];
+//! factor.solve(&mut x);
+//! assert!((4.0 * x[0] + x[1] - 5.0).abs() < 1e-12 && (x[0] - 2.0 * x[1] + 1.0).abs() < 1e-12);
+//! # let _ = refine;
+//! ```
+#![warn(missing_docs)]
+
+mod ldl;
+mod pattern;
+#[cfg(feature = "suitesparse")]
+mod suitesparse;
+
+pub use ldl::NativeLdl;
+pub use pattern::Pattern;
+#[cfg(feature = "suitesparse")]
+pub use suitesparse::SuiteSparseLdl;
+
+/// Counts of positive, negative and zero pivots of `D`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Inertia {
+    /// Positive pivots.
+    pub positive: usize,
+    /// Negative pivots.
+    pub negative: usize,
+    /// Pivots that were (numerically) zero.
+    pub zero: usize,
+}
+
+/// A factorisation that could not be computed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum FactorError {
+    /// A pivot was exactly zero (or not finite) at this column of the permuted matrix.
+    #[error("zero or non-finite pivot at column {0} of the permuted matrix")]
+    Singular(usize),
+    /// The pattern is too large for this implementation's index type.
+    #[error("pattern too large for {0}: {1}")]
+    TooLarge(&'static str, String),
+    /// The implementation is not compiled in.
+    #[error("factorisation {0} is unavailable: {1}")]
+    Unavailable(&'static str, String),
+}
+
+/// A numeric LDLᵀ factorisation over one fixed [`Pattern`].
+pub trait Factor: Send {
+    /// Short name (`"native-ldl"`, `"suitesparse-ldl"`).
+    fn name(&self) -> &'static str;
+    /// Factorises the matrix whose values are `values` (in [`Pattern`]
+    /// order, see [`Pattern::assemble`]).
+    fn factor(&mut self, values: &[f64]) -> Result<Inertia, FactorError>;
+    /// Overwrites `rhs` with `K⁻¹ rhs` for the last factorisation.
+    fn solve(&self, rhs: &mut [f64]);
+    /// Pivots replaced by the dynamic regularisation in the last factorisation.
+    fn regularised(&self) -> usize {
+        0
+    }
+    /// Non-zeros of `L` (below the diagonal).
+    fn factor_nonzeros(&self) -> usize;
+}
+
+/// Which implementation of [`Factor`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kind {
+    /// Pure-Rust up-looking LDLᵀ with AMD ordering.
+    Native,
+    /// SuiteSparse LDL + AMD (feature `suitesparse`).
+    SuiteSparse,
+}
+
+impl Kind {
+    /// The default: SuiteSparse where compiled in, else native.
+    pub fn default_available() -> Kind {
+        if cfg!(feature = "suitesparse") {
+            Kind::SuiteSparse
+        } else {
+            Kind::Native
+        }
+    }
+
+    /// Every implementation compiled into this build.
+    pub fn available() -> Vec<Kind> {
+        let mut kinds = vec![Kind::Native];
+        if cfg!(feature = "suitesparse") {
+            kinds.push(Kind::SuiteSparse);
+        }
+        kinds
+    }
+
+    /// Stable name (`"native"`, `"suitesparse"`).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Kind::Native => "native",
+            Kind::SuiteSparse => "suitesparse",
+        }
+    }
+
+    /// Parses [`Kind::as_str`].
+    pub fn parse(text: &str) -> Option<Kind> {
+        match text {
+            "native" => Some(Kind::Native),
+            "suitesparse" => Some(Kind::SuiteSparse),
+            _ => None,
+        }
+    }
+
+    /// A factorisation of this kind for `pattern`. `signs`, where given,
+    /// holds the expected sign (+1 or −1) of every pivot in the original
+    /// order; the native implementation replaces a pivot of the wrong sign
+    /// or tiny magnitude by `sign · δ` and counts it ([`Factor::regularised`]).
+    pub fn factor(
+        self,
+        pattern: &Pattern,
+        signs: Option<&[i8]>,
+    ) -> Result<Box<dyn Factor>, FactorError> {
+        match self {
+            Kind::Native => Ok(Box::new(NativeLdl::new(pattern, signs))),
+            #[cfg(feature = "suitesparse")]
+            Kind::SuiteSparse => Ok(Box::new(SuiteSparseLdl::new(pattern)?)),
+            #[cfg(not(feature = "suitesparse"))]
+            Kind::SuiteSparse => Err(FactorError::Unavailable(
+                "suitesparse",
+                "built without the `suitesparse` feature (needs Debian's libsuitesparse-dev)"
+                    .into(),
+            )),
+        }
+    }
+}
+
+/// Solves `K x = b` by the factorisation plus iterative refinement against
+/// the exact matrix `K` (values in pattern order, `exact`), which recovers
+/// the accuracy lost to regularisation. `x` receives the solution; returns
+/// the final residual's max norm.
+pub fn refine(
+    pattern: &Pattern,
+    exact: &[f64],
+    factor: &dyn Factor,
+    b: &[f64],
+    x: &mut [f64],
+    max_steps: usize,
+) -> f64 {
+    x.copy_from_slice(b);
+    factor.solve(x);
+    let mut r = vec![0.0; b.len()];
+    let mut norm = residual(pattern, exact, x, b, &mut r);
+    let target = 1e-14 * (1.0 + b.iter().fold(0.0f64, |m, v| m.max(v.abs())));
+    for _ in 0..max_steps {
+        if norm <= target {
+            break;
+        }
+        factor.solve(&mut r);
+        let trial: Vec<f64> = x.iter().zip(&r).map(|(a, d)| a + d).collect();
+        let mut r2 = vec![0.0; b.len()];
+        let norm2 = residual(pattern, exact, &trial, b, &mut r2);
+        if norm2 >= norm {
+            break;
+        }
+        x.copy_from_slice(&trial);
+        r = r2;
+        norm = norm2;
+    }
+    norm
+}
+
+/// `r = b − K x`; returns `‖r‖∞`.
+fn residual(pattern: &Pattern, values: &[f64], x: &[f64], b: &[f64], r: &mut [f64]) -> f64 {
+    r.copy_from_slice(b);
+    pattern.mul_sub(values, x, r);
+    r.iter().fold(0.0f64, |m, v| m.max(v.abs()))
+}

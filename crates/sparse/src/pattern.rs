@@ -1,0 +1,208 @@
+//! The pattern of a symmetric matrix, stored as its upper triangle by columns.
+
+use crate::FactorError;
+
+/// The non-zero pattern of a symmetric `n × n` matrix: its upper triangle in
+/// compressed columns (rows sorted, no duplicates, the whole diagonal
+/// present), plus where each input triplet lands.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Pattern {
+    n: usize,
+    col_start: Vec<usize>,
+    rows: Vec<usize>,
+    /// Triplet `k` adds into `values[position[k]]`.
+    position: Vec<usize>,
+}
+
+impl Pattern {
+    /// The pattern of the triplets `(row, col)` (either triangle; a pair and
+    /// its mirror are the same entry; duplicates add up) plus the diagonal.
+    pub fn new(n: usize, triplets: &[(usize, usize)]) -> Result<Pattern, FactorError> {
+        if let Some(&(r, c)) = triplets.iter().find(|&&(r, c)| r >= n || c >= n) {
+            return Err(FactorError::TooLarge(
+                "pattern",
+                format!("entry ({r}, {c}) is outside the {n} x {n} matrix"),
+            ));
+        }
+        // Column lists of (row, triplet index or usize::MAX for the diagonal).
+        let mut count = vec![1usize; n];
+        for &(r, c) in triplets {
+            count[r.max(c)] += 1;
+        }
+        let mut start = vec![0usize; n + 1];
+        for j in 0..n {
+            start[j + 1] = start[j] + count[j];
+        }
+        let mut fill = start[..n].to_vec();
+        let mut entries = vec![(0usize, usize::MAX); start[n]];
+        for j in 0..n {
+            entries[fill[j]] = (j, usize::MAX);
+            fill[j] += 1;
+        }
+        for (k, &(r, c)) in triplets.iter().enumerate() {
+            let j = r.max(c);
+            entries[fill[j]] = (r.min(c), k);
+            fill[j] += 1;
+        }
+        let mut col_start = Vec::with_capacity(n + 1);
+        let mut rows = Vec::with_capacity(entries.len());
+        let mut position = vec![0usize; triplets.len()];
+        col_start.push(0);
+        for j in 0..n {
+            let column = &mut entries[start[j]..start[j + 1]];
+            column.sort_unstable();
+            for (idx, &(row, k)) in column.iter().enumerate() {
+                if idx == 0 || column[idx - 1].0 != row {
+                    rows.push(row);
+                }
+                if k != usize::MAX {
+                    position[k] = rows.len() - 1;
+                }
+            }
+            col_start.push(rows.len());
+        }
+        Ok(Pattern {
+            n,
+            col_start,
+            rows,
+            position,
+        })
+    }
+
+    /// Order of the matrix.
+    pub fn n(&self) -> usize {
+        self.n
+    }
+
+    /// Stored entries (upper triangle including the diagonal).
+    pub fn nonzeros(&self) -> usize {
+        self.rows.len()
+    }
+
+    /// Where triplet `k` of [`Pattern::new`] is stored.
+    pub fn position(&self, k: usize) -> usize {
+        self.position[k]
+    }
+
+    /// Where the diagonal entry `j` is stored.
+    pub fn diagonal(&self, j: usize) -> usize {
+        // The diagonal is the last entry of its upper-triangle column.
+        self.col_start[j + 1] - 1
+    }
+
+    /// Column starts (length `n + 1`).
+    pub fn col_start(&self) -> &[usize] {
+        &self.col_start
+    }
+
+    /// Row indices, column by column.
+    pub fn rows(&self) -> &[usize] {
+        &self.rows
+    }
+
+    /// Values in pattern order from values in triplet order (duplicates add).
+    pub fn assemble(&self, triplet_values: &[f64]) -> Vec<f64> {
+        let mut values = vec![0.0; self.nonzeros()];
+        for (k, v) in triplet_values.iter().enumerate() {
+            values[self.position[k]] += v;
+        }
+        values
+    }
+
+    /// `r −= K x` for the symmetric matrix with these values.
+    pub fn mul_sub(&self, values: &[f64], x: &[f64], r: &mut [f64]) {
+        for j in 0..self.n {
+            let (xj, mut acc) = (x[j], 0.0);
+            for p in self.col_start[j]..self.col_start[j + 1] {
+                let i = self.rows[p];
+                let v = values[p];
+                if i == j {
+                    acc += v * xj;
+                } else {
+                    acc += v * x[i];
+                    r[i] -= v * xj;
+                }
+            }
+            r[j] -= acc;
+        }
+    }
+
+    /// The permuted upper triangle of `P K Pᵀ` for the ordering `perm`
+    /// (`perm[k]` is the original index of the `k`-th pivot).
+    pub(crate) fn permuted(&self, perm: Vec<usize>) -> Permuted {
+        let n = self.n;
+        let mut inverse = vec![0usize; n];
+        for (k, &i) in perm.iter().enumerate() {
+            inverse[i] = k;
+        }
+        let mut count = vec![0usize; n];
+        for j in 0..n {
+            for p in self.col_start[j]..self.col_start[j + 1] {
+                let (a, b) = (inverse[self.rows[p]], inverse[j]);
+                count[a.max(b)] += 1;
+            }
+        }
+        let mut col_start = vec![0usize; n + 1];
+        for j in 0..n {
+            col_start[j + 1] = col_start[j] + count[j];
+        }
+        let mut entries: Vec<(usize, usize)> = vec![(0, 0); self.nonzeros()];
+        let mut fill = col_start[..n].to_vec();
+        for j in 0..n {
+            for p in self.col_start[j]..self.col_start[j + 1] {
+                let (a, b) = (inverse[self.rows[p]], inverse[j]);
+                let col = a.max(b);
+                entries[fill[col]] = (a.min(b), p);
+                fill[col] += 1;
+            }
+        }
+        let mut rows = vec![0usize; entries.len()];
+        let mut source = vec![0usize; entries.len()];
+        for j in 0..n {
+            let column = &mut entries[col_start[j]..col_start[j + 1]];
+            column.sort_unstable();
+            for (q, &(row, p)) in column.iter().enumerate() {
+                rows[col_start[j] + q] = row;
+                source[col_start[j] + q] = p;
+            }
+        }
+        Permuted {
+            perm,
+            col_start,
+            rows,
+            source,
+        }
+    }
+}
+
+/// `P K Pᵀ`'s upper triangle and where each of its entries comes from.
+#[derive(Debug, Clone)]
+pub(crate) struct Permuted {
+    /// `perm[k]`: the original index of pivot `k`.
+    pub perm: Vec<usize>,
+    pub col_start: Vec<usize>,
+    pub rows: Vec<usize>,
+    /// Entry `q` of the permuted matrix is entry `source[q]` of the pattern.
+    pub source: Vec<usize>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn triplets_merge_mirror_and_duplicates() {
+        let p = Pattern::new(3, &[(1, 0), (0, 1), (2, 2), (2, 0)]).unwrap();
+        // Column 0: (0,0); column 1: (0,1), (1,1); column 2: (0,2), (2,2).
+        assert_eq!(p.col_start(), &[0, 1, 3, 5]);
+        assert_eq!(p.rows(), &[0, 0, 1, 0, 2]);
+        assert_eq!(p.position(0), p.position(1));
+        assert_eq!(p.position(2), p.diagonal(2));
+        let v = p.assemble(&[1.0, 2.0, 5.0, 7.0]);
+        assert_eq!(v, vec![0.0, 3.0, 0.0, 7.0, 5.0]);
+        let mut r = vec![0.0; 3];
+        p.mul_sub(&v, &[1.0, 1.0, 1.0], &mut r);
+        assert_eq!(r, vec![-10.0, -3.0, -12.0]);
+        assert!(Pattern::new(2, &[(2, 0)]).is_err());
+    }
+}

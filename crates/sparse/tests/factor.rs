@@ -1,0 +1,179 @@
+//! Every compiled implementation on the same systems: quasi-definite KKT
+//! matrices of random banded structure, checked against dense Gaussian
+//! elimination, their inertia against the block sizes, and refinement.
+
+use sparse::{refine, Factor, Kind, Pattern};
+
+struct Lcg(u64);
+impl Lcg {
+    fn next(&mut self) -> f64 {
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((self.0 >> 11) as f64) / ((1u64 << 53) as f64) * 2.0 - 1.0
+    }
+}
+
+/// `[H  Aᵀ; A  −D]` with `H` banded positive definite (n × n), `A` banded
+/// (m × n), `D = d I`; triplets (lower triangle) and values.
+fn kkt(n: usize, m: usize, d: f64, seed: u64) -> (Vec<(usize, usize)>, Vec<f64>) {
+    let mut rng = Lcg(seed);
+    let (mut t, mut v) = (Vec::new(), Vec::new());
+    for i in 0..n {
+        t.push((i, i));
+        v.push(6.0 + rng.next());
+        for j in i.saturating_sub(2)..i {
+            t.push((i, j));
+            v.push(rng.next());
+        }
+    }
+    for r in 0..m {
+        let centre = r * n / m.max(1);
+        for j in centre.saturating_sub(1)..(centre + 3).min(n) {
+            t.push((n + r, j));
+            v.push(1.0 + rng.next());
+        }
+        t.push((n + r, n + r));
+        v.push(-d);
+    }
+    (t, v)
+}
+
+fn dense(n: usize, t: &[(usize, usize)], v: &[f64]) -> Vec<Vec<f64>> {
+    let mut a = vec![vec![0.0; n]; n];
+    for (&(r, c), &x) in t.iter().zip(v) {
+        a[r][c] += x;
+        if r != c {
+            a[c][r] += x;
+        }
+    }
+    a
+}
+
+fn dense_solve(mut a: Vec<Vec<f64>>, mut b: Vec<f64>) -> Vec<f64> {
+    let n = b.len();
+    for k in 0..n {
+        let p = (k..n)
+            .max_by(|&i, &j| a[i][k].abs().total_cmp(&a[j][k].abs()))
+            .unwrap();
+        a.swap(k, p);
+        b.swap(k, p);
+        for i in k + 1..n {
+            let f = a[i][k] / a[k][k];
+            for j in k..n {
+                a[i][j] -= f * a[k][j];
+            }
+            b[i] -= f * b[k];
+        }
+    }
+    let mut x = vec![0.0; n];
+    for i in (0..n).rev() {
+        let s: f64 = (i + 1..n).map(|j| a[i][j] * x[j]).sum();
+        x[i] = (b[i] - s) / a[i][i];
+    }
+    x
+}
+
+#[test]
+fn every_implementation_solves_quasi_definite_systems() {
+    for kind in Kind::available() {
+        for (n, m, seed) in [(1, 0, 1), (5, 2, 2), (40, 17, 3), (120, 60, 4)] {
+            let (t, v) = kkt(n, m, 1e-3, seed);
+            let pattern = Pattern::new(n + m, &t).unwrap();
+            let values = pattern.assemble(&v);
+            let mut f = kind.factor(&pattern, None).unwrap();
+            let inertia = f.factor(&values).unwrap();
+            assert_eq!(
+                (inertia.positive, inertia.negative),
+                (n, m),
+                "{kind:?} n={n} m={m}"
+            );
+            let mut rng = Lcg(seed + 100);
+            let b: Vec<f64> = (0..n + m).map(|_| rng.next()).collect();
+            let expected = dense_solve(dense(n + m, &t, &v), b.clone());
+            let mut x = b.clone();
+            f.solve(&mut x);
+            let err = x
+                .iter()
+                .zip(&expected)
+                .map(|(a, e)| (a - e).abs())
+                .fold(0.0, f64::max);
+            assert!(err < 1e-10, "{kind:?} n={n} m={m}: error {err}");
+            assert!(
+                f.factor_nonzeros() >= t.len() - (n + m) - n.min(2) * 0,
+                "{kind:?}"
+            );
+        }
+    }
+}
+
+#[test]
+fn inertia_counts_negative_curvature() {
+    // H = diag(2, -1, 3): with no constraints the inertia is (2, 1).
+    for kind in Kind::available() {
+        let pattern = Pattern::new(3, &[(0, 0), (1, 1), (2, 2), (2, 0)]).unwrap();
+        let mut f = kind.factor(&pattern, None).unwrap();
+        let inertia = f.factor(&pattern.assemble(&[2.0, -1.0, 3.0, 0.5])).unwrap();
+        assert_eq!((inertia.positive, inertia.negative), (2, 1), "{kind:?}");
+    }
+}
+
+#[test]
+fn a_zero_pivot_is_an_error_without_expected_signs() {
+    for kind in Kind::available() {
+        let pattern = Pattern::new(2, &[(0, 0), (1, 1)]).unwrap();
+        let mut f = kind.factor(&pattern, None).unwrap();
+        assert!(
+            f.factor(&pattern.assemble(&[1.0, 0.0])).is_err(),
+            "{kind:?}"
+        );
+    }
+}
+
+#[test]
+fn the_native_factor_regularises_wrong_signs_and_refinement_recovers() {
+    // [[1e-20, 1], [1, -1e-20]] is well conditioned but both pivots in the
+    // natural order are tiny: the first is regularised, refinement fixes it.
+    let pattern = Pattern::new(2, &[(0, 0), (1, 0), (1, 1)]).unwrap();
+    let values = pattern.assemble(&[1e-20, 1.0, -1e-20]);
+    let mut f = Kind::Native.factor(&pattern, Some(&[1, -1])).unwrap();
+    f.factor(&values).unwrap();
+    assert!(f.regularised() >= 1);
+    let b = [1.0, 2.0];
+    let mut x = [0.0; 2];
+    let res = refine(&pattern, &values, f.as_ref(), &b, &mut x, 10);
+    assert!(res < 1e-12, "residual {res}");
+    assert!(
+        (x[0] - 2.0).abs() < 1e-12 && (x[1] - 1.0).abs() < 1e-12,
+        "{x:?}"
+    );
+}
+
+#[test]
+fn implementations_agree_on_the_same_system() {
+    let kinds = Kind::available();
+    let (t, v) = kkt(200, 90, 1e-8, 9);
+    let pattern = Pattern::new(290, &t).unwrap();
+    let values = pattern.assemble(&v);
+    let b: Vec<f64> = (0..290).map(|i| (i as f64).sin()).collect();
+    let solutions: Vec<Vec<f64>> = kinds
+        .iter()
+        .map(|k| {
+            let mut f: Box<dyn Factor> = k.factor(&pattern, None).unwrap();
+            f.factor(&values).unwrap();
+            let mut x = vec![0.0; 290];
+            let res = refine(&pattern, &values, f.as_ref(), &b, &mut x, 5);
+            assert!(res < 1e-9, "{k:?}: residual {res}");
+            x
+        })
+        .collect();
+    for s in &solutions[1..] {
+        let diff = s
+            .iter()
+            .zip(&solutions[0])
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        assert!(diff < 1e-8, "implementations differ by {diff}");
+    }
+}
