@@ -8,9 +8,14 @@ deps:
 bench: deps
 	cargo run --release -p bench -- --backend ipopt
 
-# The whole test suite.
+# The whole test suite, then the build without native libraries (pure-Rust
+# SQP and factorisation only): it must build, list the native backends as
+# unavailable and run the SQP's and the factorisation's own tests.
 test: deps
 	cargo test --workspace
+	CARGO_TARGET_DIR=target/pure cargo build --release --no-default-features -p optcon -p bench
+	./target/pure/release/bench --backend all --model arm_horizontal_small --criterion cc
+	CARGO_TARGET_DIR=target/pure cargo test --no-default-features -p sparse -p sqp
 
 lint: deps
 	cargo fmt --all --check

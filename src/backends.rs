@@ -43,7 +43,7 @@ impl Backend {
             Backend::Slsqp => {
                 Err("built without the `nlopt` feature (needs Debian's libnlopt-dev)".into())
             }
-            Backend::Sqp => Err("the pure-Rust SQP backend is not part of this version yet".into()),
+            Backend::Sqp => Ok(Box::new(sqp::Sqp)),
         }
     }
 

@@ -5,10 +5,10 @@
 use crate::pattern::{Pattern, Permuted};
 use crate::{Factor, FactorError, Inertia};
 
-/// Pivots smaller than this (relative to the largest diagonal entry) count
-/// as zero.
+/// Pivots smaller than this count as zero (absolute: the matrices this
+/// crate serves come from scaled problems).
 const TINY: f64 = 1e-13;
-/// What a regularised pivot becomes (relative to the largest diagonal entry).
+/// What a regularised pivot becomes.
 const DELTA: f64 = 1e-8;
 
 /// The AMD ordering of `pattern` (`perm[k]` is the original index of pivot `k`).
@@ -116,10 +116,7 @@ impl Factor for NativeLdl {
         for (q, &p) in self.c.source.iter().enumerate() {
             self.values[q] = values[p];
         }
-        let scale = (0..n)
-            .map(|k| self.values[self.c.col_start[k + 1] - 1].abs())
-            .fold(1.0f64, f64::max);
-        let (tiny, delta) = (TINY * scale, DELTA * scale);
+        let (tiny, delta) = (TINY, DELTA);
         let none = usize::MAX;
         self.flag.fill(none);
         self.filled.fill(0);

@@ -37,6 +37,8 @@
 //! # let _ = refine;
 //! ```
 #![warn(missing_docs)]
+// Sparse kernels index several arrays by one position; iterators would hide that.
+#![allow(clippy::needless_range_loop)]
 
 mod ldl;
 mod pattern;

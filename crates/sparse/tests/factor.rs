@@ -1,6 +1,7 @@
 //! Every compiled implementation on the same systems: quasi-definite KKT
 //! matrices of random banded structure, checked against dense Gaussian
 //! elimination, their inertia against the block sizes, and refinement.
+#![allow(clippy::needless_range_loop)]
 
 use sparse::{refine, Factor, Kind, Pattern};
 
@@ -100,10 +101,7 @@ fn every_implementation_solves_quasi_definite_systems() {
                 .map(|(a, e)| (a - e).abs())
                 .fold(0.0, f64::max);
             assert!(err < 1e-10, "{kind:?} n={n} m={m}: error {err}");
-            assert!(
-                f.factor_nonzeros() >= t.len() - (n + m) - n.min(2) * 0,
-                "{kind:?}"
-            );
+            assert!(f.factor_nonzeros() >= t.len() - (n + m), "{kind:?}");
         }
     }
 }

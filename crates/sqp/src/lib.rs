@@ -1,1 +1,255 @@
-//! placeholder
+//! The pure-Rust sparse SQP backend of optcon.
+//!
+//! It solves
+//!
+//! ```text
+//! minimise f(x)   subject to   g_L <= g(x) <= g_U,   x_L <= x <= x_U
+//! ```
+//!
+//! by sequential quadratic programming: at each iterate `x_k` with
+//! multipliers `λ_k`,
+//!
+//! 1. the exact Hessian of the Lagrangian `B = ∇²f + Σ λ_i ∇²g_i` is shifted
+//!    to `B + δI` with the smallest `δ` (0 first, then Ipopt's schedule) for
+//!    which the KKT matrix `[B + δI, Jᵀ; J, 0]` has inertia `(n, m)`, i.e.
+//!    `B + δI` is positive definite on the null space of the equality rows;
+//! 2. the QP `min ½dᵀ(B + δI)d + ∇fᵀd  s.t.  g_L ≤ g + J d ≤ g_U,
+//!    x_L ≤ x + d ≤ x_U` is solved by a primal-dual interior-point method
+//!    (Mehrotra predictor–corrector) on the same KKT pattern, its slacks
+//!    eliminated; when it fails (inconsistent linearisation) the elastic QP
+//!    with ℓ1-penalised row violations is solved instead;
+//! 3. a backtracking line search on the ℓ1 merit function `f + ν ‖c(x)‖₁`
+//!    (ν above the multipliers and large enough for descent) accepts
+//!    `x + αd`, trying one second-order correction `d̂` (the QP with the
+//!    constraints re-linearised at `x + d`) before backtracking;
+//! 4. the multipliers move by the same `α` towards the QP's.
+//!
+//! The objective and constraints are scaled as Ipopt scales them by default
+//! (largest gradient entry at the start at most 100), and the solve stops
+//! when Ipopt's scaled KKT error (dual infeasibility, primal infeasibility
+//! and complementarity, the first and last divided by Ipopt's `s_d`, `s_c`)
+//! is below `tol`, so `tol` means what it means for Ipopt.
+//!
+//! The KKT systems go through [`sparse::Factor`]: Debian's SuiteSparse LDL
+//! with the `suitesparse` feature, the pure-Rust LDLᵀ otherwise (native
+//! option `linear_solver`). Every factorisation is timed
+//! ([`Sqp::solve_detailed`]).
+//!
+//! ```
+//! use nlp::{Solver, StatusKind};
+//!
+//! let hs071 = nlp::testing::Hs071::new();
+//! let solution = sqp::Sqp.solve(&hs071, &nlp::Options::default()).unwrap();
+//! assert_eq!(solution.status.kind, StatusKind::Solved);
+//! assert!((solution.objective - nlp::testing::F_STAR).abs() < 1e-6);
+//! ```
+#![warn(missing_docs)]
+// Sparse kernels index several arrays by one position; iterators would hide that.
+#![allow(clippy::needless_range_loop)]
+
+mod eval;
+mod kkt;
+mod qp;
+mod solve;
+
+use std::time::Instant;
+
+use nlp::{
+    Availability, Capabilities, Estimate, HessianMode, NativeValue, Nlp, Observer, Options,
+    OptionsError, ProblemData, Solution, SolveError, Solver, Status, StatusKind,
+};
+use sparse::Kind;
+
+pub use solve::{Exit, Settings};
+
+/// The backend's name, also its key in [`nlp::Options::native`].
+pub const BACKEND_NAME: &str = "sqp";
+
+/// The pure-Rust SQP backend. Stateless and thread-safe.
+#[derive(Debug, Default, Clone, Copy)]
+pub struct Sqp;
+
+/// A solution plus the SQP's own accounting.
+#[derive(Debug, Clone)]
+pub struct Detailed {
+    /// The solution as every backend reports it.
+    pub solution: Solution,
+    /// Seconds in numeric factorisations and triangular solves.
+    pub linear_time: f64,
+    /// Interior-point iterations summed over all QPs.
+    pub qp_iterations: usize,
+    /// Numeric factorisations.
+    pub factorizations: usize,
+    /// The factorisation used (`"native-ldl"`, `"suitesparse-ldl"`).
+    pub linear_solver: &'static str,
+}
+
+/// The common options mapped onto [`Settings`], then the native ones
+/// (`tol`, `acceptable_tol`, `constr_viol_tol`, `max_iter`, `qp_max_iter`,
+/// `print_level`, `linear_solver` = `native` | `suitesparse`) on top.
+pub fn native_options(options: &Options) -> Result<Settings, OptionsError> {
+    options.validate()?;
+    if options.hessian == HessianMode::LimitedMemory {
+        return Err(OptionsError {
+            name: "hessian".into(),
+            reason: "the sqp backend uses the exact Hessian only".into(),
+        });
+    }
+    let mut s = Settings::default();
+    if let Some(t) = options.tolerance {
+        s.tol = t;
+    }
+    if let Some(t) = options.constraint_tolerance {
+        s.constr_viol_tol = t;
+    }
+    if let Some(k) = options.max_iterations {
+        s.max_iter = k;
+    }
+    s.max_wall_time = options.max_wall_time;
+    s.print_level = options.verbosity.min(1);
+    for (name, value) in options.native_for(BACKEND_NAME) {
+        let bad = |reason: &str| OptionsError {
+            name: name.clone(),
+            reason: reason.into(),
+        };
+        let number = |v: &NativeValue| match v {
+            NativeValue::Num(x) if x.is_finite() && *x > 0.0 => Ok(*x),
+            NativeValue::Int(i) if *i > 0 => Ok(*i as f64),
+            _ => Err(bad("expected a positive number")),
+        };
+        let count = |v: &NativeValue| match v {
+            NativeValue::Int(i) if *i >= 0 => Ok(*i as usize),
+            _ => Err(bad("expected a non-negative integer")),
+        };
+        match name.as_str() {
+            "tol" => s.tol = number(value)?,
+            "acceptable_tol" => s.acceptable_tol = number(value)?,
+            "constr_viol_tol" => s.constr_viol_tol = number(value)?,
+            "max_iter" => s.max_iter = count(value)?,
+            "qp_max_iter" => s.qp_max_iter = count(value)?.max(1),
+            "print_level" => s.print_level = count(value)?.min(1) as u8,
+            "linear_solver" => {
+                let text = match value {
+                    NativeValue::Str(t) => t.as_str(),
+                    _ => return Err(bad("expected native or suitesparse")),
+                };
+                s.linear_solver = match Kind::parse(text) {
+                    Some(k) if Kind::available().contains(&k) => k,
+                    Some(_) => return Err(bad("this build has no SuiteSparse (the `suitesparse` feature)")),
+                    None => return Err(bad("expected native or suitesparse")),
+                };
+            }
+            _ => {
+                return Err(bad(
+                    "unknown sqp option (known: tol, acceptable_tol, constr_viol_tol, max_iter, qp_max_iter, print_level, linear_solver)",
+                ))
+            }
+        }
+    }
+    Ok(s)
+}
+
+fn kind_of(exit: Exit) -> StatusKind {
+    match exit {
+        Exit::Solved => StatusKind::Solved,
+        Exit::Acceptable => StatusKind::Acceptable,
+        Exit::Infeasible => StatusKind::Infeasible,
+        Exit::IterationLimit => StatusKind::IterationLimit,
+        Exit::TimeLimit => StatusKind::TimeLimit,
+        Exit::LineSearchFailed | Exit::QpFailed => StatusKind::Numerical,
+        Exit::Diverging => StatusKind::Diverging,
+        Exit::EvaluationError => StatusKind::EvaluationError,
+        Exit::UserStop => StatusKind::UserStop,
+    }
+}
+
+impl Sqp {
+    /// Solves like [`Solver::solve_observed`] and also returns the time in
+    /// the linear algebra and the QP iteration counts.
+    pub fn solve_detailed(
+        &self,
+        nlp: &dyn Nlp,
+        options: &Options,
+        observer: &mut dyn Observer,
+    ) -> Result<Detailed, SolveError> {
+        let settings = native_options(options)?;
+        let start = Instant::now();
+        let data = ProblemData::gather(nlp, true)?;
+        let out = solve::solve(nlp, &data, &settings, observer).map_err(SolveError::Backend)?;
+        let max_violation = nlp::max_violation(nlp, &out.x).unwrap_or(f64::INFINITY);
+        let solution = Solution {
+            backend: BACKEND_NAME.into(),
+            status: Status {
+                kind: kind_of(out.exit),
+                raw_code: out.exit.code(),
+                raw_name: out.exit.name().into(),
+                message: out.message,
+            },
+            x: out.x,
+            lambda: out.lambda,
+            z_lower: out.z_lower,
+            z_upper: out.z_upper,
+            objective: out.objective,
+            max_violation,
+            iterations: out.iterations,
+            wall_time: start.elapsed().as_secs_f64(),
+            callback_time: out.callback_time.as_secs_f64(),
+        };
+        Ok(Detailed {
+            solution,
+            linear_time: out.linear_time.as_secs_f64(),
+            qp_iterations: out.qp_iterations,
+            factorizations: out.factorizations,
+            linear_solver: match settings.linear_solver {
+                Kind::Native => "native-ldl",
+                Kind::SuiteSparse => "suitesparse-ldl",
+            },
+        })
+    }
+}
+
+impl Solver for Sqp {
+    fn name(&self) -> &'static str {
+        BACKEND_NAME
+    }
+
+    fn availability(&self) -> Availability {
+        let linear = match Kind::default_available() {
+            Kind::SuiteSparse => "SuiteSparse LDL 2.2 + AMD 2.4 (libsuitesparse-dev)",
+            Kind::Native => "pure-Rust LDLᵀ + AMD",
+        };
+        Availability::Available {
+            versions: format!("optcon SQP {}, {linear}", env!("CARGO_PKG_VERSION")),
+        }
+    }
+
+    fn capabilities(&self) -> Capabilities {
+        Capabilities {
+            sparse: true,
+            exact_hessian: true,
+            max_vars: None,
+            thread_safe: true,
+        }
+    }
+
+    fn estimate(&self, n_vars: usize, n_constraints: usize) -> Option<Estimate> {
+        // The KKT factor of these banded problems holds about 40 entries
+        // per row (measured on the gait model), 12 bytes each, plus the
+        // solver's vectors.
+        let rows = (n_vars + n_constraints) as f64;
+        Some(Estimate {
+            bytes: rows * (40.0 * 12.0 + 400.0),
+            seconds_per_iteration: rows * 2e-6,
+        })
+    }
+
+    fn solve_observed(
+        &self,
+        nlp: &dyn Nlp,
+        options: &Options,
+        observer: &mut dyn Observer,
+    ) -> Result<Solution, SolveError> {
+        self.solve_detailed(nlp, options, observer)
+            .map(|d| d.solution)
+    }
+}

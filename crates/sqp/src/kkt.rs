@@ -1,0 +1,263 @@
+//! The KKT matrix of the QP subproblems,
+//!
+//! ```text
+//! K = [ B + Σ + δ_p I     Jᵀ ]
+//!     [ J               −D  ]      (n + m) × (n + m),
+//! ```
+//!
+//! its pattern fixed once per problem (Hessian and Jacobian structures plus
+//! both diagonals), its values rebuilt from the base `[B  Jᵀ; J  0]` for
+//! every diagonal the interior-point QP asks for. Fixed variables (`x_L =
+//! x_U`) are decoupled: their rows and columns are zero but for a unit
+//! diagonal, so their step is exactly zero.
+
+use std::time::{Duration, Instant};
+
+use sparse::{Factor, FactorError, Inertia, Kind, Pattern};
+
+/// Static regularisation of the primal diagonal (scaled units).
+pub(crate) const DELTA_PRIMAL: f64 = 1e-10;
+/// Static regularisation of the dual diagonal.
+pub(crate) const DELTA_DUAL: f64 = 1e-10;
+
+pub(crate) struct Kkt {
+    pub n: usize,
+    pub m: usize,
+    /// The augmentation `ρ` of `B + ρ J_Eᵀ J_E` in the base.
+    pub rho: f64,
+    /// `(position, k1, k2, w)`: the base entry at `position` gains
+    /// `w ρ J[k1] J[k2]` (Jacobian triplets of one equality row).
+    pairs: Vec<(usize, usize, usize, f64)>,
+    pattern: Pattern,
+    /// Pattern positions of the Hessian triplets (usize::MAX: dropped, a fixed variable).
+    hess_at: Vec<usize>,
+    /// Pattern positions of the Jacobian triplets.
+    jac_at: Vec<usize>,
+    fixed: Vec<bool>,
+    /// `[B̃ Jᵀ; J 0]` with B̃ the modified Hessian (fixed variables: unit diagonal).
+    pub base: Vec<f64>,
+    /// The matrix last factorised, without static regularisation (for refinement).
+    exact: Vec<f64>,
+    work: Vec<f64>,
+    factor: Box<dyn Factor>,
+    /// Time spent in numeric factorisations and solves.
+    pub time: Duration,
+    pub factorizations: usize,
+}
+
+impl Kkt {
+    pub fn new(
+        n: usize,
+        m: usize,
+        hessian: &[(usize, usize)],
+        jacobian: &[(usize, usize)],
+        fixed: Vec<bool>,
+        equality: &[bool],
+        kind: Kind,
+    ) -> Result<Kkt, FactorError> {
+        let mut triplets: Vec<(usize, usize)> = Vec::with_capacity(hessian.len() + jacobian.len());
+        triplets.extend_from_slice(hessian);
+        triplets.extend(jacobian.iter().map(|&(r, c)| (n + r, c)));
+        // The pattern of J_Eᵀ J_E: every pair of free columns of one equality row.
+        let mut by_row: Vec<Vec<usize>> = vec![Vec::new(); m];
+        for (k, &(r, c)) in jacobian.iter().enumerate() {
+            if equality[r] && !fixed[c] {
+                by_row[r].push(k);
+            }
+        }
+        let first_pair = triplets.len();
+        let mut pair_terms = Vec::new();
+        for row in &by_row {
+            for (a, &ka) in row.iter().enumerate() {
+                for &kb in &row[..=a] {
+                    triplets.push((jacobian[ka].1, jacobian[kb].1));
+                    pair_terms.push((ka, kb));
+                }
+            }
+        }
+        let pattern = Pattern::new(n + m, &triplets)?;
+        let pairs = pair_terms
+            .iter()
+            .enumerate()
+            .map(|(t, &(ka, kb))| {
+                // Two triplets of one row in one column: their cross term counts twice.
+                let weight = if ka != kb && jacobian[ka].1 == jacobian[kb].1 {
+                    2.0
+                } else {
+                    1.0
+                };
+                (pattern.position(first_pair + t), ka, kb, weight)
+            })
+            .collect();
+        let keep = |k: usize, (r, c): (usize, usize), pattern: &Pattern| {
+            if fixed[r] || fixed[c] {
+                usize::MAX
+            } else {
+                pattern.position(k)
+            }
+        };
+        let hess_at = hessian
+            .iter()
+            .enumerate()
+            .map(|(k, &rc)| keep(k, rc, &pattern))
+            .collect();
+        let jac_at = jacobian
+            .iter()
+            .enumerate()
+            .map(|(k, &(_, c))| {
+                if fixed[c] {
+                    usize::MAX
+                } else {
+                    pattern.position(hessian.len() + k)
+                }
+            })
+            .collect();
+        let signs: Vec<i8> = (0..n + m).map(|i| if i < n { 1 } else { -1 }).collect();
+        let factor = kind.factor(&pattern, Some(&signs))?;
+        let nnz = pattern.nonzeros();
+        Ok(Kkt {
+            n,
+            m,
+            rho: 0.0,
+            pairs,
+            hess_at,
+            jac_at,
+            fixed,
+            base: vec![0.0; nnz],
+            exact: vec![0.0; nnz],
+            work: vec![0.0; nnz],
+            pattern,
+            factor,
+            time: Duration::ZERO,
+            factorizations: 0,
+        })
+    }
+
+    pub fn is_fixed(&self, j: usize) -> bool {
+        self.fixed[j]
+    }
+
+    /// Rebuilds the base from Hessian values (triplet order), a shift `δ`
+    /// of the Hessian's diagonal and Jacobian values (triplet order).
+    pub fn set_base(&mut self, hessian: &[f64], shift: f64, jacobian: &[f64], rho: f64) {
+        self.base.fill(0.0);
+        self.rho = rho;
+        for &(at, ka, kb, weight) in &self.pairs {
+            self.base[at] += weight * rho * jacobian[ka] * jacobian[kb];
+        }
+        for (&at, &v) in self.hess_at.iter().zip(hessian) {
+            if at != usize::MAX {
+                self.base[at] += v;
+            }
+        }
+        for (&at, &v) in self.jac_at.iter().zip(jacobian) {
+            if at != usize::MAX {
+                self.base[at] += v;
+            }
+        }
+        for j in 0..self.n {
+            let at = self.pattern.diagonal(j);
+            if self.fixed[j] {
+                self.base[at] = 1.0;
+            } else {
+                self.base[at] += shift;
+            }
+        }
+    }
+
+    /// `(B̃ d + Jᵀ λ, J d)` into `out` (length n + m) for `v = (d, λ)`.
+    pub fn base_product(&self, v: &[f64], out: &mut [f64]) {
+        out.fill(0.0);
+        self.pattern.mul_sub(&self.base, v, out);
+        for o in out.iter_mut() {
+            *o = -*o;
+        }
+    }
+
+    /// Factorises the base plus `diag(σ) ⊕ −diag(dual)` (σ on free primal
+    /// variables only), with the static regularisation added.
+    pub fn factor(&mut self, sigma: &[f64], dual: &[f64]) -> Result<Inertia, FactorError> {
+        self.exact.copy_from_slice(&self.base);
+        for j in 0..self.n {
+            if !self.fixed[j] {
+                self.exact[self.pattern.diagonal(j)] += sigma[j];
+            }
+        }
+        for i in 0..self.m {
+            self.exact[self.pattern.diagonal(self.n + i)] = -dual[i];
+        }
+        self.work.copy_from_slice(&self.exact);
+        for j in 0..self.n {
+            if !self.fixed[j] {
+                self.work[self.pattern.diagonal(j)] += DELTA_PRIMAL;
+            }
+        }
+        for i in 0..self.m {
+            self.work[self.pattern.diagonal(self.n + i)] -= DELTA_DUAL;
+        }
+        let start = Instant::now();
+        let result = self.factor.factor(&self.work);
+        self.time += start.elapsed();
+        self.factorizations += 1;
+        result
+    }
+
+    /// Pivots the last factorisation regularised dynamically.
+    pub fn regularised(&self) -> usize {
+        self.factor.regularised()
+    }
+
+    /// Solves with the last factorisation, refined against the matrix without
+    /// static regularisation.
+    pub fn solve(&mut self, rhs: &[f64], x: &mut [f64]) {
+        let start = Instant::now();
+        sparse::refine(&self.pattern, &self.exact, self.factor.as_ref(), rhs, x, 3);
+        self.time += start.elapsed();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_base_holds_b_plus_rho_jt_j_of_the_equality_rows() {
+        // n = 3 (variable 2 fixed), m = 2 (row 0 equality, row 1 inequality).
+        let hess = [(0, 0), (1, 0), (2, 2)];
+        let jac = [(0, 0), (0, 1), (0, 2), (1, 1), (0, 1)];
+        let mut kkt = Kkt::new(
+            3,
+            2,
+            &hess,
+            &jac,
+            vec![false, false, true],
+            &[true, false],
+            Kind::Native,
+        )
+        .unwrap();
+        let (h, j) = ([2.0, 0.5, 7.0], [1.0, 2.0, 3.0, 4.0, 0.5]);
+        kkt.set_base(&h, 0.1, &j, 10.0);
+        let d = [0.3, -0.7, 0.0];
+        let mut v = vec![0.0; 5];
+        v[..3].copy_from_slice(&d);
+        let mut out = vec![0.0; 5];
+        kkt.base_product(&v, &mut out);
+        // Row 0 on the free columns: [1, 2.5].
+        let jd0 = 1.0 * 0.3 + 2.5 * -0.7;
+        let expected0 = 2.0 * 0.3 + 0.5 * -0.7 + 0.1 * 0.3 + 10.0 * 1.0 * jd0;
+        let expected1 = 0.5 * 0.3 + 0.1 * -0.7 + 10.0 * 2.5 * jd0;
+        assert!(
+            (out[0] - expected0).abs() < 1e-12,
+            "{} vs {expected0}",
+            out[0]
+        );
+        assert!(
+            (out[1] - expected1).abs() < 1e-12,
+            "{} vs {expected1}",
+            out[1]
+        );
+        assert_eq!(out[2], 0.0);
+        assert!((out[3] - jd0).abs() < 1e-12);
+        assert!((out[4] - 4.0 * -0.7).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,599 @@
+//! The QP subproblem and its primal-dual interior-point solver.
+//!
+//! ```text
+//! minimise  ½ dᵀB̃d + gᵀd [+ ν Σ (p_i + n_i)]
+//! s.t.      r_L ≤ J d + c [− p + n] ≤ r_U,     d_L ≤ d ≤ d_U,
+//! ```
+//!
+//! (the bracketed elastic terms only in elastic mode, which makes every
+//! linearisation feasible). Each inequality row gets a slack `s ∈ [r_L, r_U]`,
+//! so all constraints are `J d + c − s − p + n = b` plus bounds on single
+//! variables. The slacks and elastic variables appear in one row each and are
+//! eliminated from the Newton system, which therefore always has the KKT
+//! pattern of [`crate::kkt::Kkt`]: the elimination only changes the dual
+//! diagonal. Steps are Mehrotra predictor–corrector steps (the second-order
+//! term dropped after a short affine step) with separate primal and dual
+//! step lengths and a fraction-to-the-boundary rule, from Mehrotra's
+//! starting point.
+
+use crate::kkt::{Kkt, DELTA_PRIMAL};
+
+/// The data of one QP (scaled units). `B̃` and `J` are in the KKT's base.
+pub(crate) struct QpProblem<'a> {
+    pub grad: &'a [f64],
+    pub c: &'a [f64],
+    pub d_lo: &'a [f64],
+    pub d_up: &'a [f64],
+    pub r_lo: &'a [f64],
+    pub r_up: &'a [f64],
+    /// Elastic mode with this penalty.
+    pub elastic: Option<f64>,
+}
+
+#[derive(Debug, Clone)]
+pub(crate) struct QpResult {
+    pub d: Vec<f64>,
+    pub lambda: Vec<f64>,
+    pub z_lo: Vec<f64>,
+    pub z_up: Vec<f64>,
+    /// `J d`.
+    pub jd: Vec<f64>,
+    pub iterations: usize,
+    /// `None` when solved; otherwise why not.
+    pub failure: Option<String>,
+}
+
+/// One eliminated variable: a slack (`coef = −1`, cost 0) or an elastic
+/// variable (`p`: −1, `n`: +1, cost ν).
+#[derive(Debug, Clone, Copy)]
+struct Aux {
+    row: usize,
+    coef: f64,
+    cost: f64,
+}
+
+fn interior(v: f64, lo: f64, up: f64) -> f64 {
+    let gap = up - lo;
+    let push = if gap.is_finite() { 0.1 * gap } else { 1.0 };
+    v.max(lo + push).min(up - push)
+}
+
+/// The largest `α ≤ 1` with `v + α dv ≥ 0` scaled by `tau`, over the
+/// entries where `active`.
+fn step_to_boundary(v: &[f64], dv: &[f64], active: &[bool], tau: f64) -> f64 {
+    let mut alpha = 1.0f64;
+    for ((&vi, &di), &on) in v.iter().zip(dv).zip(active) {
+        if on && di < 0.0 {
+            alpha = alpha.min(-tau * vi / di);
+        }
+    }
+    alpha
+}
+
+/// Solves the QP. `tol` bounds the dual and primal residuals and the
+/// average complementarity (scaled units).
+pub(crate) fn solve(kkt: &mut Kkt, qp: &QpProblem, tol: f64, max_iter: usize) -> QpResult {
+    let (n, m) = (kkt.n, kkt.m);
+    let mut aux: Vec<Aux> = Vec::new();
+    let mut lo: Vec<f64> = qp.d_lo.to_vec();
+    let mut up: Vec<f64> = qp.d_up.to_vec();
+    let mut b = vec![0.0; m];
+    for i in 0..m {
+        if qp.r_lo[i] == qp.r_up[i] {
+            b[i] = qp.r_lo[i];
+        } else {
+            aux.push(Aux {
+                row: i,
+                coef: -1.0,
+                cost: 0.0,
+            });
+            lo.push(qp.r_lo[i]);
+            up.push(qp.r_up[i]);
+        }
+        if let Some(nu) = qp.elastic {
+            for coef in [-1.0, 1.0] {
+                aux.push(Aux {
+                    row: i,
+                    coef,
+                    cost: nu,
+                });
+                lo.push(0.0);
+                up.push(f64::INFINITY);
+            }
+        }
+    }
+    // The base holds B + ρ J_Eᵀ J_E; the gradient gains ρ J_Eᵀ (c_E − b_E), so
+    // that the objective differs from the plain QP's by ½ρ‖J_E d + c_E − b_E‖²,
+    // which vanishes with its gradient on the linearised equalities: the
+    // solution and multipliers are the plain QP's.
+    let mut grad = qp.grad.to_vec();
+    if kkt.rho > 0.0 {
+        let mut v = vec![0.0; n + m];
+        for i in 0..m {
+            if qp.r_lo[i] == qp.r_up[i] {
+                v[n + i] = kkt.rho * (qp.c[i] - b[i]);
+            }
+        }
+        let mut out = vec![0.0; n + m];
+        kkt.base_product(&v, &mut out);
+        for j in 0..n {
+            grad[j] += out[j];
+        }
+    }
+    let total = n + aux.len();
+    let fixed: Vec<bool> = (0..total).map(|j| j < n && kkt.is_fixed(j)).collect();
+    let has_lo: Vec<bool> = (0..total).map(|j| !fixed[j] && lo[j].is_finite()).collect();
+    let has_up: Vec<bool> = (0..total).map(|j| !fixed[j] && up[j].is_finite()).collect();
+    let bounds = has_lo.iter().chain(&has_up).filter(|&&b| b).count();
+
+    // Starting point: d = 0 pushed inside its bounds, slacks at the rows'
+    // values pushed inside theirs, elastic variables absorbing the rest.
+    let mut y = vec![0.0; total];
+    for j in 0..n {
+        if !fixed[j] {
+            y[j] = interior(0.0, lo[j], up[j]);
+        }
+    }
+    let mut v = vec![0.0; n + m];
+    let mut prod = vec![0.0; n + m];
+    v[..n].copy_from_slice(&y[..n]);
+    kkt.base_product(&v, &mut prod);
+    let mut row_value: Vec<f64> = (0..m).map(|i| prod[n + i] + qp.c[i]).collect();
+    for k in 0..aux.len() {
+        if aux[k].cost == 0.0 {
+            let row = aux[k].row;
+            y[n + k] = interior(row_value[row], lo[n + k], up[n + k]);
+            row_value[row] -= y[n + k];
+        }
+    }
+    for k in 0..aux.len() {
+        if aux[k].cost != 0.0 {
+            let e = row_value[aux[k].row] - b[aux[k].row];
+            let part = if aux[k].coef < 0.0 {
+                e.max(0.0)
+            } else {
+                (-e).max(0.0)
+            };
+            y[n + k] = part + 1e-2;
+        }
+    }
+    // Mehrotra's starting point: the Newton system with unit barrier
+    // curvature on every bounded variable, solved once, so that unbounded
+    // directions start near their optimum; then everything is pushed inside.
+    {
+        let ones: Vec<f64> = (0..total)
+            .map(|j| if has_lo[j] || has_up[j] { 1.0 } else { 0.0 })
+            .collect();
+        let mut dual0 = vec![0.0; m];
+        for (k, a) in aux.iter().enumerate() {
+            dual0[a.row] += 1.0 / (ones[n + k] + DELTA_PRIMAL);
+        }
+        if kkt.factor(&ones[..n], &dual0).is_ok() {
+            let mut rhs0 = vec![0.0; n + m];
+            for j in 0..n {
+                rhs0[j] = if fixed[j] {
+                    0.0
+                } else {
+                    -grad[j] + ones[j] * y[j]
+                };
+            }
+            for i in 0..m {
+                rhs0[n + i] = -(qp.c[i] - b[i]);
+            }
+            for (k, a) in aux.iter().enumerate() {
+                // Each eliminated variable is drawn to its current value with unit weight.
+                let rho_a = -a.cost + ones[n + k] * y[n + k];
+                rhs0[n + a.row] -= a.coef * rho_a / (ones[n + k] + DELTA_PRIMAL);
+            }
+            let mut sol0 = vec![0.0; n + m];
+            kkt.solve(&rhs0, &mut sol0);
+            if sol0.iter().all(|v| v.is_finite()) {
+                for j in 0..n {
+                    if !fixed[j] {
+                        y[j] = interior(sol0[j], lo[j], up[j]);
+                    }
+                }
+                for (k, a) in aux.iter().enumerate() {
+                    let rho_a = -a.cost + ones[n + k] * y[n + k];
+                    let v = (rho_a - a.coef * sol0[n + a.row]) / (ones[n + k] + DELTA_PRIMAL);
+                    y[n + k] = interior(v, lo[n + k], up[n + k]);
+                }
+            }
+        }
+    }
+    let mu0 = 1.0;
+    let mut zl: Vec<f64> = (0..total)
+        .map(|j| if has_lo[j] { mu0 / (y[j] - lo[j]) } else { 0.0 })
+        .collect();
+    let mut zu: Vec<f64> = (0..total)
+        .map(|j| if has_up[j] { mu0 / (up[j] - y[j]) } else { 0.0 })
+        .collect();
+    let mut lambda = vec![0.0; m];
+
+    let (mut rd, mut rp) = (vec![0.0; total], vec![0.0; m]);
+    let (mut wl, mut wu) = (vec![0.0; total], vec![0.0; total]);
+    let mut sigma = vec![0.0; total];
+    let mut dual = vec![0.0; m];
+    let (mut rhs, mut sol) = (vec![0.0; n + m], vec![0.0; n + m]);
+    let (mut dy, mut dzl, mut dzu, mut dlam) = (
+        vec![0.0; total],
+        vec![0.0; total],
+        vec![0.0; total],
+        vec![0.0; m],
+    );
+    let (mut dy_aff, mut dzl_aff, mut dzu_aff) =
+        (vec![0.0; total], vec![0.0; total], vec![0.0; total]);
+    let gnorm = grad.iter().fold(1.0f64, |a, g| a.max(g.abs()));
+    let mut failure = None;
+    let mut iterations = 0;
+    loop {
+        // Residuals.
+        v[..n].copy_from_slice(&y[..n]);
+        v[n..].copy_from_slice(&lambda);
+        kkt.base_product(&v, &mut prod);
+        for j in 0..n {
+            rd[j] = if fixed[j] {
+                0.0
+            } else {
+                prod[j] + grad[j] - zl[j] + zu[j]
+            };
+        }
+        for i in 0..m {
+            rp[i] = prod[n + i] + qp.c[i] - b[i];
+        }
+        for (k, a) in aux.iter().enumerate() {
+            let j = n + k;
+            rd[j] = a.cost + a.coef * lambda[a.row] - zl[j] + zu[j];
+            rp[a.row] += a.coef * y[j];
+        }
+        let mut gap = 0.0;
+        for j in 0..total {
+            wl[j] = if has_lo[j] { y[j] - lo[j] } else { 1.0 };
+            wu[j] = if has_up[j] { up[j] - y[j] } else { 1.0 };
+            if has_lo[j] {
+                gap += wl[j] * zl[j];
+            }
+            if has_up[j] {
+                gap += wu[j] * zu[j];
+            }
+        }
+        let mu = if bounds > 0 { gap / bounds as f64 } else { 0.0 };
+        let rd_norm = rd.iter().fold(0.0f64, |a, r| a.max(r.abs()));
+        let rp_norm = rp.iter().fold(0.0f64, |a, r| a.max(r.abs()));
+        if rd_norm <= tol * gnorm.min(1e2) && rp_norm <= tol && mu <= 0.1 * tol {
+            break;
+        }
+        if iterations >= max_iter {
+            failure = Some(format!(
+                "no convergence in {max_iter} iterations (dual {rd_norm:.1e}, primal {rp_norm:.1e}, mu {mu:.1e})"
+            ));
+            break;
+        }
+        if lambda.iter().any(|l| l.abs() > 1e12) || !(rd_norm + rp_norm + mu).is_finite() {
+            failure =
+                Some("multipliers diverge: the linearised constraints look inconsistent".into());
+            break;
+        }
+        iterations += 1;
+        // The Newton matrix.
+        for j in 0..total {
+            sigma[j] = 0.0;
+            if has_lo[j] {
+                sigma[j] += zl[j] / wl[j];
+            }
+            if has_up[j] {
+                sigma[j] += zu[j] / wu[j];
+            }
+        }
+        dual.fill(0.0);
+        for (k, a) in aux.iter().enumerate() {
+            dual[a.row] += 1.0 / (sigma[n + k] + DELTA_PRIMAL);
+        }
+        if let Err(e) = kkt.factor(&sigma[..n], &dual) {
+            failure = Some(format!("KKT factorisation failed: {e}"));
+            break;
+        }
+
+        // Predictor (σ = 0), then corrector with centring.
+        let mut target = 0.0;
+        let mut corrector = false;
+        for _pass in 0..2 {
+            let c_lo = |j: usize, dya: &[f64], dzla: &[f64]| {
+                let corr = if corrector { dya[j] * dzla[j] } else { 0.0 };
+                if has_lo[j] {
+                    (target - wl[j] * zl[j] - corr) / wl[j]
+                } else {
+                    0.0
+                }
+            };
+            let c_up = |j: usize, dya: &[f64], dzua: &[f64]| {
+                let corr = if corrector { -dya[j] * dzua[j] } else { 0.0 };
+                if has_up[j] {
+                    (target - wu[j] * zu[j] - corr) / wu[j]
+                } else {
+                    0.0
+                }
+            };
+            let rho = |j: usize| -rd[j] + c_lo(j, &dy_aff, &dzl_aff) - c_up(j, &dy_aff, &dzu_aff);
+            for j in 0..n {
+                rhs[j] = if fixed[j] { 0.0 } else { rho(j) };
+            }
+            for i in 0..m {
+                rhs[n + i] = -rp[i];
+            }
+            for (k, a) in aux.iter().enumerate() {
+                rhs[n + a.row] -= a.coef * rho(n + k) / (sigma[n + k] + DELTA_PRIMAL);
+            }
+            kkt.solve(&rhs, &mut sol);
+            dy[..n].copy_from_slice(&sol[..n]);
+            dlam.copy_from_slice(&sol[n..]);
+            for (k, a) in aux.iter().enumerate() {
+                dy[n + k] = (rho(n + k) - a.coef * dlam[a.row]) / (sigma[n + k] + DELTA_PRIMAL);
+            }
+            for j in 0..total {
+                dzl[j] = if has_lo[j] {
+                    c_lo(j, &dy_aff, &dzl_aff) - zl[j] / wl[j] * dy[j]
+                } else {
+                    0.0
+                };
+                dzu[j] = if has_up[j] {
+                    c_up(j, &dy_aff, &dzu_aff) + zu[j] / wu[j] * dy[j]
+                } else {
+                    0.0
+                };
+            }
+            if corrector {
+                break;
+            }
+            // Centring from the affine step's complementarity.
+            let neg: Vec<f64> = dy.iter().map(|d| -d).collect();
+            let ap = step_to_boundary(&wl, &dy, &has_lo, 1.0)
+                .min(step_to_boundary(&wu, &neg, &has_up, 1.0));
+            let ad = step_to_boundary(&zl, &dzl, &has_lo, 1.0)
+                .min(step_to_boundary(&zu, &dzu, &has_up, 1.0));
+            let mut gap_aff = 0.0;
+            for j in 0..total {
+                if has_lo[j] {
+                    gap_aff += (wl[j] + ap * dy[j]) * (zl[j] + ad * dzl[j]);
+                }
+                if has_up[j] {
+                    gap_aff += (wu[j] - ap * dy[j]) * (zu[j] + ad * dzu[j]);
+                }
+            }
+            let mu_aff = if bounds > 0 {
+                gap_aff / bounds as f64
+            } else {
+                0.0
+            };
+            let centring = if mu > 0.0 {
+                (mu_aff / mu).clamp(0.0, 1.0).powi(3)
+            } else {
+                0.0
+            };
+            target = centring * mu;
+            // The second-order term helps only when the affine step is long;
+            // after a short one it dominates the direction, so centre only.
+            if ap.min(ad) > 0.1 {
+                dy_aff.copy_from_slice(&dy);
+                dzl_aff.copy_from_slice(&dzl);
+                dzu_aff.copy_from_slice(&dzu);
+            } else {
+                dy_aff.fill(0.0);
+                dzl_aff.fill(0.0);
+                dzu_aff.fill(0.0);
+            }
+            corrector = true;
+        }
+        let tau = (1.0 - mu).clamp(0.99, 0.9999);
+        let neg: Vec<f64> = dy.iter().map(|d| -d).collect();
+        let alpha_p =
+            step_to_boundary(&wl, &dy, &has_lo, tau).min(step_to_boundary(&wu, &neg, &has_up, tau));
+        let alpha_d = step_to_boundary(&zl, &dzl, &has_lo, tau)
+            .min(step_to_boundary(&zu, &dzu, &has_up, tau));
+        for j in 0..total {
+            y[j] += alpha_p * dy[j];
+            zl[j] += alpha_d * dzl[j];
+            zu[j] += alpha_d * dzu[j];
+        }
+        for i in 0..m {
+            lambda[i] += alpha_d * dlam[i];
+        }
+        dy_aff.fill(0.0);
+        dzl_aff.fill(0.0);
+        dzu_aff.fill(0.0);
+    }
+    QpResult {
+        d: y[..n].to_vec(),
+        lambda,
+        z_lo: zl[..n].to_vec(),
+        z_up: zu[..n].to_vec(),
+        jd: prod[n..].to_vec(),
+        iterations,
+        failure,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use sparse::Kind;
+
+    fn run(
+        hess: &[(usize, usize)],
+        h: &[f64],
+        jac: &[(usize, usize)],
+        j: &[f64],
+        n: usize,
+        m: usize,
+        qp: &QpProblem,
+    ) -> QpResult {
+        let equality: Vec<bool> = (0..m).map(|i| qp.r_lo[i] == qp.r_up[i]).collect();
+        let mut kkt = Kkt::new(n, m, hess, jac, vec![false; n], &equality, Kind::Native).unwrap();
+        kkt.set_base(h, 0.0, j, 0.0);
+        solve(&mut kkt, qp, 1e-10, 100)
+    }
+
+    #[test]
+    fn a_far_bound_is_reached() {
+        // min ½d² − 1000 d, 0 ≤ d ≤ 1: d = 1, z_up = 999.
+        let qp = QpProblem {
+            grad: &[-1000.0],
+            c: &[],
+            d_lo: &[0.0],
+            d_up: &[1.0],
+            r_lo: &[],
+            r_up: &[],
+            elastic: None,
+        };
+        let r = run(&[(0, 0)], &[1.0], &[], &[], 1, 0, &qp);
+        assert!(
+            r.failure.is_none(),
+            "{:?} after {}",
+            r.failure,
+            r.iterations
+        );
+        assert!(
+            (r.d[0] - 1.0).abs() < 1e-8 && (r.z_up[0] - 999.0).abs() < 1e-5,
+            "{r:?}"
+        );
+    }
+
+    #[test]
+    fn an_equality_and_an_inequality_row() {
+        // min ½(d0² + d1²) s.t. d0 + d1 = 2 + c0 ... with c = (−2, 0):
+        // d0 + d1 − 2 = 0 → d0 + d1 = 2 ; d0 − d1 ≥ 1 (row 1) → d = (1.5, 0.5).
+        let qp = QpProblem {
+            grad: &[0.0, 0.0],
+            c: &[-2.0, 0.0],
+            d_lo: &[f64::NEG_INFINITY; 2],
+            d_up: &[f64::INFINITY; 2],
+            r_lo: &[0.0, 1.0],
+            r_up: &[0.0, f64::INFINITY],
+            elastic: None,
+        };
+        let r = run(
+            &[(0, 0), (1, 1)],
+            &[1.0, 1.0],
+            &[(0, 0), (0, 1), (1, 0), (1, 1)],
+            &[1.0, 1.0, 1.0, -1.0],
+            2,
+            2,
+            &qp,
+        );
+        assert!(r.failure.is_none(), "{:?}", r.failure);
+        assert!(
+            (r.d[0] - 1.5).abs() < 1e-8 && (r.d[1] - 0.5).abs() < 1e-8,
+            "{r:?}"
+        );
+    }
+}
+
+#[cfg(test)]
+mod random {
+    use super::*;
+    use sparse::Kind;
+
+    struct Lcg(u64);
+    impl Lcg {
+        fn next(&mut self) -> f64 {
+            self.0 = self
+                .0
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((self.0 >> 11) as f64) / ((1u64 << 53) as f64) * 2.0 - 1.0
+        }
+    }
+
+    #[test]
+    fn random_boxed_qps_converge_quickly() {
+        for seed in 1..6u64 {
+            let mut rng = Lcg(seed);
+            let (n, m) = (60, 25);
+            let hess: Vec<(usize, usize)> = (0..n).map(|i| (i, i)).collect();
+            let h: Vec<f64> = (0..n)
+                .map(|i| {
+                    if i % 3 == 0 {
+                        0.0
+                    } else {
+                        0.5 + rng.next().abs()
+                    }
+                })
+                .collect();
+            let mut jac = Vec::new();
+            let mut j = Vec::new();
+            for r in 0..m {
+                for c in [r * 2, r * 2 + 1, r * 2 + 2, (r * 7) % n] {
+                    jac.push((r, c));
+                    j.push(rng.next() * 10.0);
+                }
+            }
+            let grad: Vec<f64> = (0..n).map(|_| rng.next() * 100.0).collect();
+            let c: Vec<f64> = (0..m).map(|_| rng.next() * 5.0).collect();
+            let d_lo: Vec<f64> = (0..n).map(|_| -1.0 - rng.next().abs()).collect();
+            let d_up: Vec<f64> = (0..n).map(|_| 1.0 + rng.next().abs()).collect();
+            let r_lo: Vec<f64> = (0..m)
+                .map(|i| {
+                    if i % 4 == 0 {
+                        -1.0
+                    } else if i % 5 == 0 {
+                        f64::NEG_INFINITY
+                    } else {
+                        0.0
+                    }
+                })
+                .collect();
+            let r_up: Vec<f64> = (0..m).map(|i| if i % 4 == 0 { 1.0 } else { 0.0 }).collect();
+            let fixed: Vec<bool> = (0..n).map(|j| j % 11 == 0).collect();
+            let d_lo: Vec<f64> = (0..n)
+                .map(|j| {
+                    if fixed[j] {
+                        0.0
+                    } else if j % 7 == 0 {
+                        f64::NEG_INFINITY
+                    } else {
+                        d_lo[j]
+                    }
+                })
+                .collect();
+            let d_up: Vec<f64> = (0..n)
+                .map(|j| if fixed[j] { 0.0 } else { d_up[j] })
+                .collect();
+            let qp = QpProblem {
+                grad: &grad,
+                c: &c,
+                d_lo: &d_lo,
+                d_up: &d_up,
+                r_lo: &r_lo,
+                r_up: &r_up,
+                elastic: Some(1e3),
+            };
+            let equality: Vec<bool> = (0..m).map(|i| r_lo[i] == r_up[i]).collect();
+            let mut kkt = Kkt::new(n, m, &hess, &jac, fixed, &equality, Kind::Native).unwrap();
+            kkt.set_base(&h, 0.0, &j, 1.0);
+            let r = solve(&mut kkt, &qp, 1e-9, 100);
+            let r2 = {
+                let qp = QpProblem {
+                    elastic: None,
+                    ..qp
+                };
+                solve(&mut kkt, &qp, 1e-9, 100)
+            };
+            assert!(
+                r2.failure.is_none(),
+                "seed {seed} (not elastic): {:?}",
+                r2.failure
+            );
+            assert!(
+                r2.iterations < 40,
+                "seed {seed} (not elastic): {} iterations",
+                r2.iterations
+            );
+            assert!(r.failure.is_none(), "seed {seed}: {:?}", r.failure);
+            assert!(
+                r.iterations < 40,
+                "seed {seed}: {} iterations",
+                r.iterations
+            );
+        }
+    }
+}
