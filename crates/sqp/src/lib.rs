@@ -48,6 +48,7 @@
 #![allow(clippy::needless_range_loop)]
 
 mod eval;
+mod filter;
 mod kkt;
 mod qp;
 mod solve;

@@ -12,8 +12,8 @@
 //! eliminated from the Newton system, which therefore always has the KKT
 //! pattern of [`crate::kkt::Kkt`]: the elimination only changes the dual
 //! diagonal. Steps are Mehrotra predictor–corrector steps (the second-order
-//! term dropped after a short affine step) with separate primal and dual
-//! step lengths and a fraction-to-the-boundary rule, from Mehrotra's
+//! term dropped after a short affine step) with one step length for
+//! primal and dual variables and a fraction-to-the-boundary rule, from Mehrotra's
 //! starting point.
 
 use crate::kkt::{Kkt, DELTA_PRIMAL};
@@ -263,6 +263,12 @@ pub(crate) fn solve(kkt: &mut Kkt, qp: &QpProblem, tol: f64, max_iter: usize) ->
         if rd_norm <= tol * gnorm.min(1e2) && rp_norm <= tol && mu <= 0.1 * tol {
             break;
         }
+        if iterations >= max_iter && std::env::var_os("SQP_DEBUG").is_some() {
+            let jd = (0..total)
+                .max_by(|&a, &b| rd[a].abs().total_cmp(&rd[b].abs()))
+                .unwrap_or(0);
+            eprintln!("   worst dual {jd} (n {n}): rd {:.3e} lo {:.3e} up {:.3e} y {:.3e} zl {:.3e} zu {:.3e} fixed {}", rd[jd], lo[jd], up[jd], y[jd], zl[jd], zu[jd], fixed[jd]);
+        }
         if iterations >= max_iter {
             failure = Some(format!(
                 "no convergence in {max_iter} iterations (dual {rd_norm:.1e}, primal {rp_norm:.1e}, mu {mu:.1e})"
@@ -390,6 +396,10 @@ pub(crate) fn solve(kkt: &mut Kkt, qp: &QpProblem, tol: f64, max_iter: usize) ->
             step_to_boundary(&wl, &dy, &has_lo, tau).min(step_to_boundary(&wu, &neg, &has_up, tau));
         let alpha_d = step_to_boundary(&zl, &dzl, &has_lo, tau)
             .min(step_to_boundary(&zu, &dzu, &has_up, tau));
+        // One step length: with B ≠ 0 the dual residual B y + g + Jᵀλ − z
+        // only falls by (1 − α) when y and (λ, z) move together.
+        let alpha = alpha_p.min(alpha_d);
+        let (alpha_p, alpha_d) = (alpha, alpha);
         for j in 0..total {
             y[j] += alpha_p * dy[j];
             zl[j] += alpha_d * dzl[j];
@@ -401,6 +411,17 @@ pub(crate) fn solve(kkt: &mut Kkt, qp: &QpProblem, tol: f64, max_iter: usize) ->
         dy_aff.fill(0.0);
         dzl_aff.fill(0.0);
         dzu_aff.fill(0.0);
+    }
+    // The multipliers of the plain QP: its stationarity has B d + g, the
+    // augmented one B d + g + ρ J_Eᵀ(J_E d + c_E − b_E), so λ_E gains ρ times
+    // the equality rows' residual (which the QP leaves at its tolerance and
+    // ρ would otherwise magnify into the NLP's dual infeasibility).
+    if kkt.rho > 0.0 {
+        for i in 0..m {
+            if qp.r_lo[i] == qp.r_up[i] {
+                lambda[i] += kkt.rho * (prod[n + i] + qp.c[i] - b[i]);
+            }
+        }
     }
     QpResult {
         d: y[..n].to_vec(),

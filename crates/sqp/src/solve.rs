@@ -10,6 +10,7 @@ use nlp::{IterInfo, Observer, ProblemData};
 use sparse::Kind;
 
 use crate::eval::{Evaluator, Scaling};
+use crate::filter::{Filter, Verdict};
 use crate::kkt::Kkt;
 use crate::qp::{self, QpProblem, QpResult};
 
@@ -263,10 +264,11 @@ pub(crate) fn solve(
     let mut lambda = vec![0.0; m];
     let (mut zl, mut zu) = (vec![0.0; n], vec![0.0; n]);
     let mut hess = vec![0.0; nnz_h];
-    let mut penalty = 1.0f64;
+    let mut filter = Filter::new(violation(&s.c, &r_lo, &r_up).1);
+    let mut restoring = false;
+    let mut restoration_entry = 0.0f64;
     let mut last_convex = (RHO_MIN * 10.0, 0.0f64);
     let mut step_norm = f64::NAN;
-    let mut elastic_streak = 0usize;
     let (mut d_lo, mut d_up) = (vec![0.0; n], vec![0.0; n]);
     let mut grad_l = vec![0.0; n];
     let mut trial = State {
@@ -276,8 +278,6 @@ pub(crate) fn solve(
         c: vec![0.0; m],
         jac: vec![0.0; data.jacobian.len()],
     };
-    let mut prod = vec![0.0; n + m];
-    let mut v = vec![0.0; n + m];
 
     for iteration in 0.. {
         outcome.iterations = iteration;
@@ -292,7 +292,11 @@ pub(crate) fn solve(
             if fixed[j] {
                 continue;
             }
-            dual = dual.max((grad_l[j] - zl[j] + zu[j]).abs());
+            let r = (grad_l[j] - zl[j] + zu[j]).abs();
+            if r > dual && std::env::var_os("SQP_DEBUG").is_some() {
+                eprintln!("  dual {r:.2e} at {j}: grad_l {:.3e} zl {:.3e} zu {:.3e} x {:.4e} [{:.4e}, {:.4e}]", grad_l[j], zl[j], zu[j], s.x[j], data.x_lower[j], data.x_upper[j]);
+            }
+            dual = dual.max(r);
             if data.x_lower[j].is_finite() {
                 compl = compl.max(zl[j] * (s.x[j] - data.x_lower[j]));
             }
@@ -351,11 +355,13 @@ pub(crate) fn solve(
 
         if settings.print_level > 0 {
             if iteration % 10 == 0 {
-                println!(
-                    "iter    objective      inf_pr   inf_du    compl      ||d||   penalty  qp_it"
-                );
+                println!("iter    objective      inf_pr   inf_du    compl      ||d||");
             }
-            println!("{iteration:4} {:14.7e} {primal:8.2e} {dual:8.2e} {compl:8.2e} {step_norm:8.2e} {penalty:8.2e}", outcome.objective);
+            println!(
+                "{iteration:4} {:14.7e} {primal:8.2e} {dual:8.2e} {compl:8.2e} {step_norm:8.2e}{}",
+                outcome.objective,
+                if restoring { " r" } else { "" }
+            );
         }
         let info = IterInfo {
             iteration,
@@ -363,7 +369,7 @@ pub(crate) fn solve(
             infeasibility: unscaled_viol,
             dual_infeasibility: dual,
             step: step_norm,
-            restoration: elastic_streak > 0,
+            restoration: restoring,
         };
         if let ControlFlow::Break(()) = observer.on_iteration(&info) {
             fail!(Exit::UserStop, "stopped by the observer".into());
@@ -402,16 +408,16 @@ pub(crate) fn solve(
             .min(0.1 * error);
         let qp_tol = qp_tol.max(1e-13);
 
-        // Normal QP, then the elastic QP if the normal one fails.
-        let mut elastic = None;
-        let mut result: Option<QpResult> = None;
-        for attempt in 0..2 {
-            if attempt == 0 {
-                match convexify(&mut kkt, &hess, &s.jac, last_convex) {
-                    Ok(found) => last_convex = found,
-                    Err(msg) => fail!(Exit::QpFailed, msg),
-                }
-            }
+        match convexify(&mut kkt, &hess, &s.jac, last_convex) {
+            Ok(found) => last_convex = found,
+            Err(msg) => fail!(Exit::QpFailed, msg),
+        }
+        let rounding = 1e-14 * s.f.abs().max(1.0) + 1e-14 * viol_l1;
+
+        // The QP step, then the filter line search with one second-order
+        // correction; restoration when the QP fails or no step is accepted.
+        let mut taken: Option<(f64, Vec<f64>, QpResult)> = None;
+        if !restoring {
             let problem = QpProblem {
                 grad: &s.grad,
                 c: &s.c,
@@ -419,145 +425,157 @@ pub(crate) fn solve(
                 d_up: &d_up,
                 r_lo: &r_lo,
                 r_up: &r_up,
-                elastic,
+                elastic: None,
             };
-            let r = qp::solve(&mut kkt, &problem, qp_tol, settings.qp_max_iter);
-            outcome.qp_iterations += r.iterations;
-            if r.failure.is_none() {
-                result = Some(r);
-                break;
-            }
-            if attempt == 0 {
-                elastic = Some(
-                    (10.0 * penalty)
-                        .max(100.0 * inf_norm(&lambda).max(1.0))
-                        .min(1e6),
-                );
-            } else {
-                fail!(
-                    Exit::QpFailed,
-                    format!("elastic QP failed: {}", r.failure.unwrap_or_default())
+            let qp = qp::solve(&mut kkt, &problem, qp_tol, settings.qp_max_iter);
+            outcome.qp_iterations += qp.iterations;
+            if std::env::var_os("SQP_DEBUG").is_some() {
+                eprintln!(
+                    "  qp: {} iterations, {:?}, rho {:.1e} shift {:.1e}",
+                    qp.iterations, qp.failure, last_convex.0, last_convex.1
                 );
             }
-        }
-        let qp = result.expect("a QP result or an early return");
-        if let Some(nu) = elastic {
-            penalty = penalty.max(nu);
-            elastic_streak += 1;
-        } else {
-            elastic_streak = 0;
-        }
-
-        // Penalty: above the multipliers, and large enough for descent.
-        v[..n].copy_from_slice(&qp.d);
-        v[n..].fill(0.0);
-        kkt.base_product(&v, &mut prod);
-        let curvature: f64 = qp.d.iter().zip(&prod[..n]).map(|(a, b)| a * b).sum();
-        let lin: Vec<f64> = s.c.iter().zip(&qp.jd).map(|(c, j)| c + j).collect();
-        let (_, viol_lin) = violation(&lin, &r_lo, &r_up);
-        let slope_f: f64 = s.grad.iter().zip(&qp.d).map(|(g, d)| g * d).sum();
-        let reduction = viol_l1 - viol_lin;
-        if elastic.is_none() {
-            penalty = penalty.max(1.1 * inf_norm(&qp.lambda));
-        }
-        if reduction > 1e-12 * viol_l1.max(1.0) {
-            let need = (slope_f + 0.5 * curvature.max(0.0)) / (0.5 * reduction);
-            if need > penalty {
-                penalty = need * 1.1;
-            }
-        }
-        if elastic.is_some()
-            && reduction <= 1e-3 * viol_l1
-            && primal > settings.constr_viol_tol * sg.iter().fold(0.0f64, |a, &b| a.max(b))
-        {
-            fail!(Exit::Infeasible, format!("the linearised constraints cannot reduce the violation ({viol_l1:.3e} scaled, l1)"));
-        }
-        let phi0 = s.f + penalty * viol_l1;
-        let slope = slope_f - penalty * reduction;
-        let d_norm = inf_norm(&qp.d);
-        let tiny_step = d_norm <= 1e-15 * (1.0 + inf_norm(&s.x));
-
-        // Backtracking on φ = f + ν ‖c‖₁ from the full step, with one
-        // second-order correction when the full step is rejected.
-        let mut alpha = 1.0;
-        let mut step = qp.d.clone();
-        let mut multipliers = qp.clone();
-        let mut accepted = false;
-        let rounding = 1e-14 * phi0.abs().max(1.0);
-        let mut tried_soc = false;
-        while alpha >= 1e-10 {
-            for j in 0..n {
-                trial.x[j] = if fixed[j] {
-                    s.x[j]
-                } else {
-                    s.x[j] + alpha * step[j]
-                };
-            }
-            let f = eval_or_fail!(eval.objective(&trial.x)) * sf;
-            eval_or_fail!(eval.constraints(&trial.x, &mut trial.c));
-            trial.c.iter_mut().zip(&sg).for_each(|(c, k)| *c *= k);
-            let (_, viol_trial) = violation(&trial.c, &r_lo, &r_up);
-            let phi = f + penalty * viol_trial;
-            if tiny_step || phi <= phi0 + 1e-4 * alpha * slope.min(0.0) + rounding {
-                trial.f = f;
-                accepted = true;
-                break;
-            }
-            if alpha == 1.0 && !tried_soc && viol_trial > viol_l1.max(1e-12) * 0.1 {
-                tried_soc = true;
-                // Second-order correction: linearise at x with c(x + d) − J d.
-                let c_soc: Vec<f64> = trial.c.iter().zip(&qp.jd).map(|(c, j)| c - j).collect();
-                let problem = QpProblem {
-                    grad: &s.grad,
-                    c: &c_soc,
-                    d_lo: &d_lo,
-                    d_up: &d_up,
-                    r_lo: &r_lo,
-                    r_up: &r_up,
-                    elastic,
-                };
-                let soc = qp::solve(&mut kkt, &problem, qp_tol, settings.qp_max_iter);
-                outcome.qp_iterations += soc.iterations;
-                if soc.failure.is_none() {
-                    for j in 0..n {
-                        trial.x[j] = if fixed[j] { s.x[j] } else { s.x[j] + soc.d[j] };
-                    }
-                    let f = eval_or_fail!(eval.objective(&trial.x)) * sf;
-                    eval_or_fail!(eval.constraints(&trial.x, &mut trial.c));
-                    trial.c.iter_mut().zip(&sg).for_each(|(c, k)| *c *= k);
-                    let (_, viol_soc) = violation(&trial.c, &r_lo, &r_up);
-                    if f + penalty * viol_soc <= phi0 + 1e-4 * slope.min(0.0) + rounding {
-                        trial.f = f;
-                        step = soc.d.clone();
-                        multipliers = soc;
-                        accepted = true;
+            if qp.failure.is_none() {
+                let slope: f64 = s.grad.iter().zip(&qp.d).map(|(g, d)| g * d).sum();
+                let tiny = inf_norm(&qp.d) <= 1e-15 * (1.0 + inf_norm(&s.x));
+                let mut alpha = 1.0;
+                let mut tried_soc = false;
+                while alpha >= ALPHA_MIN {
+                    let (f_t, theta_t) = eval_or_fail!(try_point(
+                        &mut eval, &s.x, &qp.d, alpha, &fixed, sf, &sg, &r_lo, &r_up, &mut trial
+                    ));
+                    let verdict = if tiny {
+                        Verdict::Armijo
+                    } else {
+                        filter.judge(viol_l1, s.f, slope, alpha, theta_t, f_t, rounding)
+                    };
+                    if verdict != Verdict::Rejected {
+                        if verdict == Verdict::Decrease {
+                            filter.add(viol_l1, s.f);
+                        }
+                        trial.f = f_t;
+                        taken = Some((alpha, qp.d.clone(), qp.clone()));
                         break;
                     }
+                    if alpha == 1.0 && !tried_soc && theta_t >= viol_l1 {
+                        tried_soc = true;
+                        // Second-order correction: the constraints re-linearised at x + d.
+                        let c_soc: Vec<f64> =
+                            trial.c.iter().zip(&qp.jd).map(|(c, j)| c - j).collect();
+                        let problem = QpProblem {
+                            grad: &s.grad,
+                            c: &c_soc,
+                            d_lo: &d_lo,
+                            d_up: &d_up,
+                            r_lo: &r_lo,
+                            r_up: &r_up,
+                            elastic: None,
+                        };
+                        let soc = qp::solve(&mut kkt, &problem, qp_tol, settings.qp_max_iter);
+                        outcome.qp_iterations += soc.iterations;
+                        if soc.failure.is_none() {
+                            let (f_s, theta_s) = eval_or_fail!(try_point(
+                                &mut eval, &s.x, &soc.d, 1.0, &fixed, sf, &sg, &r_lo, &r_up,
+                                &mut trial
+                            ));
+                            let verdict =
+                                filter.judge(viol_l1, s.f, slope, 1.0, theta_s, f_s, rounding);
+                            if verdict != Verdict::Rejected {
+                                if verdict == Verdict::Decrease {
+                                    filter.add(viol_l1, s.f);
+                                }
+                                trial.f = f_s;
+                                taken = Some((1.0, soc.d.clone(), soc));
+                                break;
+                            }
+                        }
+                    }
+                    alpha *= 0.5;
+                }
+                if taken.is_none()
+                    && error <= settings.acceptable_tol
+                    && unscaled_viol <= settings.constr_viol_tol
+                {
+                    fail!(
+                        Exit::Acceptable,
+                        format!("line search failed at KKT error {error:.2e}")
+                    );
                 }
             }
-            alpha *= 0.5;
+            if taken.is_none() {
+                restoring = true;
+                restoration_entry = viol_l1;
+                filter.add(viol_l1, s.f);
+            }
         }
-        if !accepted {
-            if error <= settings.acceptable_tol && unscaled_viol <= settings.constr_viol_tol {
+        if restoring {
+            // Feasibility restoration: elastic QPs without the objective,
+            // steps that reduce the violation θ (Armijo on θ).
+            let nu = RESTORATION_PENALTY;
+            let zero = vec![0.0; n];
+            let problem = QpProblem {
+                grad: &zero,
+                c: &s.c,
+                d_lo: &d_lo,
+                d_up: &d_up,
+                r_lo: &r_lo,
+                r_up: &r_up,
+                elastic: Some(nu),
+            };
+            let qp = qp::solve(&mut kkt, &problem, qp_tol.max(1e-10), settings.qp_max_iter);
+            outcome.qp_iterations += qp.iterations;
+            if let Some(why) = &qp.failure {
+                fail!(Exit::QpFailed, format!("restoration QP failed: {why}"));
+            }
+            let lin: Vec<f64> = s.c.iter().zip(&qp.jd).map(|(c, j)| c + j).collect();
+            let (_, theta_lin) = violation(&lin, &r_lo, &r_up);
+            if theta_lin >= (1.0 - 1e-6) * viol_l1 {
                 fail!(
-                    Exit::Acceptable,
-                    format!("line search failed at KKT error {error:.2e}")
+                    Exit::Infeasible,
+                    format!("restoration converged to a point of local infeasibility (violation {viol_l1:.3e} scaled, l1)")
                 );
             }
-            fail!(
-                Exit::LineSearchFailed,
-                format!(
-                    "no step reduces the merit function (KKT error {error:.2e}, slope {slope:.2e})"
-                )
-            );
+            let mut alpha = 1.0;
+            while alpha >= ALPHA_MIN {
+                let (f_t, theta_t) = eval_or_fail!(try_point(
+                    &mut eval, &s.x, &qp.d, alpha, &fixed, sf, &sg, &r_lo, &r_up, &mut trial
+                ));
+                if theta_t <= viol_l1 - 1e-4 * alpha * (viol_l1 - theta_lin) {
+                    trial.f = f_t;
+                    if theta_t <= 0.9 * restoration_entry
+                        && filter.judge(f64::INFINITY, f64::INFINITY, 0.0, alpha, theta_t, f_t, 0.0)
+                            != Verdict::Rejected
+                    {
+                        restoring = false;
+                    }
+                    // Keep the multipliers: the restoration QP's are not the NLP's.
+                    let mut keep = qp.clone();
+                    keep.lambda.copy_from_slice(&lambda);
+                    keep.z_lo.copy_from_slice(&zl);
+                    keep.z_up.copy_from_slice(&zu);
+                    taken = Some((alpha, qp.d.clone(), keep));
+                    break;
+                }
+                alpha *= 0.5;
+            }
+            if taken.is_none() {
+                fail!(
+                    Exit::LineSearchFailed,
+                    format!("restoration cannot reduce the violation ({viol_l1:.3e} scaled, l1)")
+                );
+            }
         }
+        let (alpha, step, multipliers) = taken.expect("a step or an early return");
         step_norm = alpha * inf_norm(&step);
+        // The QP's multipliers in full; the box's own are not the NLP's.
         for i in 0..m {
-            lambda[i] += alpha * (multipliers.lambda[i] - lambda[i]);
+            lambda[i] = multipliers.lambda[i];
         }
         for j in 0..n {
-            zl[j] += alpha * (multipliers.z_lo[j] - zl[j]);
-            zu[j] += alpha * (multipliers.z_up[j] - zu[j]);
+            let real_lo = data.x_lower[j] - s.x[j] >= d_lo[j];
+            let real_up = data.x_upper[j] - s.x[j] <= d_up[j];
+            zl[j] = if real_lo { multipliers.z_lo[j] } else { 0.0 };
+            zu[j] = if real_up { multipliers.z_up[j] } else { 0.0 };
         }
         std::mem::swap(&mut s.x, &mut trial.x);
         std::mem::swap(&mut s.c, &mut trial.c);
@@ -617,6 +635,36 @@ fn convexify(
 /// the interior-point iterates well centred; inactive near a solution.
 const BOX: f64 = 10.0;
 
+/// The shortest step the line search tries.
+const ALPHA_MIN: f64 = 1e-8;
+
+/// The ℓ1 weight of the violation in the restoration QPs (scaled units).
+const RESTORATION_PENALTY: f64 = 1e3;
+
 /// Bounds of the augmentation ρ (scaled units).
 const RHO_MIN: f64 = 1.0;
 const RHO_MAX: f64 = 1e6;
+
+/// Evaluates `x + α d` (fixed variables stay) into `trial`: returns the
+/// scaled objective and the scaled ℓ1 violation.
+#[allow(clippy::too_many_arguments)]
+fn try_point(
+    eval: &mut Evaluator,
+    x: &[f64],
+    d: &[f64],
+    alpha: f64,
+    fixed: &[bool],
+    sf: f64,
+    sg: &[f64],
+    r_lo: &[f64],
+    r_up: &[f64],
+    trial: &mut State,
+) -> Result<(f64, f64), String> {
+    for j in 0..x.len() {
+        trial.x[j] = if fixed[j] { x[j] } else { x[j] + alpha * d[j] };
+    }
+    let f = eval.objective(&trial.x)? * sf;
+    eval.constraints(&trial.x, &mut trial.c)?;
+    trial.c.iter_mut().zip(sg).for_each(|(c, k)| *c *= k);
+    Ok((f, violation(&trial.c, r_lo, r_up).1))
+}

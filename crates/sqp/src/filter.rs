@@ -1,0 +1,113 @@
+//! The filter of the line search (Fletcher and Leyffer; the variant of
+//! Wächter and Biegler that Ipopt uses): a trial point is acceptable when no
+//! earlier pair of constraint violation `θ` and objective `φ` dominates it,
+//! and it reduces `θ` or `φ` sufficiently against the current point, or —
+//! when the step is an "f-type" step on a nearly feasible point — satisfies
+//! the Armijo condition on `φ` alone.
+
+/// Margins of sufficient decrease (Ipopt's `gamma_theta`, `gamma_phi`).
+const GAMMA_THETA: f64 = 1e-5;
+const GAMMA_PHI: f64 = 1e-8;
+/// Switching-condition exponents and factor (Ipopt's `s_phi`, `s_theta`, `delta`).
+const S_PHI: f64 = 2.3;
+const S_THETA: f64 = 1.1;
+const DELTA: f64 = 1.0;
+/// Armijo factor (Ipopt's `eta_phi`).
+pub(crate) const ETA: f64 = 1e-8;
+
+pub(crate) struct Filter {
+    entries: Vec<(f64, f64)>,
+    /// Below this violation, f-type steps are allowed.
+    pub theta_min: f64,
+}
+
+/// How a trial point compares.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Verdict {
+    /// Accepted by the Armijo condition of an f-type step: the filter is unchanged.
+    Armijo,
+    /// Accepted by sufficient decrease of θ or φ: the current point joins the filter.
+    Decrease,
+    Rejected,
+}
+
+impl Filter {
+    pub fn new(theta0: f64) -> Filter {
+        let scale = theta0.max(1.0);
+        Filter {
+            entries: vec![(1e4 * scale, f64::NEG_INFINITY)],
+            theta_min: 1e-4 * scale,
+        }
+    }
+
+    fn dominated(&self, theta: f64, phi: f64) -> bool {
+        self.entries.iter().any(|&(t, p)| theta >= t && phi >= p)
+    }
+
+    /// Adds the point (with its margins) that a `Decrease` step leaves.
+    pub fn add(&mut self, theta: f64, phi: f64) {
+        let (t, p) = ((1.0 - GAMMA_THETA) * theta, phi - GAMMA_PHI * theta);
+        self.entries.retain(|&(et, ep)| !(et >= t && ep >= p));
+        self.entries.push((t, p));
+    }
+
+    /// Judges the trial `(theta_t, phi_t)` reached by step length `alpha`
+    /// from `(theta, phi)` along a direction of slope `slope = ∇φᵀd`.
+    /// `rounding` absorbs the noise of evaluating `φ`.
+    pub fn judge(
+        &self,
+        theta: f64,
+        phi: f64,
+        slope: f64,
+        alpha: f64,
+        theta_t: f64,
+        phi_t: f64,
+        rounding: f64,
+    ) -> Verdict {
+        if self.dominated(theta_t, phi_t) {
+            return Verdict::Rejected;
+        }
+        let f_type = slope < 0.0
+            && theta <= self.theta_min
+            && alpha * (-slope).powf(S_PHI) > DELTA * theta.powf(S_THETA);
+        if f_type {
+            return if phi_t <= phi + ETA * alpha * slope + rounding {
+                Verdict::Armijo
+            } else {
+                Verdict::Rejected
+            };
+        }
+        if theta_t <= (1.0 - GAMMA_THETA) * theta || phi_t <= phi - GAMMA_PHI * theta + rounding {
+            Verdict::Decrease
+        } else {
+            Verdict::Rejected
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn dominated_points_are_rejected_and_decrease_is_asked() {
+        let mut f = Filter::new(1.0);
+        f.add(0.5, 10.0);
+        // Worse in both than a filter entry.
+        assert_eq!(
+            f.judge(1.0, 20.0, -1.0, 1.0, 0.6, 11.0, 0.0),
+            Verdict::Rejected
+        );
+        // Less violation than the current point: accepted.
+        assert_eq!(
+            f.judge(1.0, 20.0, -1.0, 1.0, 0.4, 25.0, 0.0),
+            Verdict::Decrease
+        );
+        // Feasible current point, descent direction: Armijo decides.
+        assert_eq!(f.judge(0.0, 5.0, -1.0, 1.0, 0.0, 4.0, 0.0), Verdict::Armijo);
+        assert_eq!(
+            f.judge(0.0, 5.0, -1.0, 1.0, 0.0, 5.5, 0.0),
+            Verdict::Rejected
+        );
+    }
+}
