@@ -64,6 +64,9 @@ struct Args {
     /// Write the comparison report as Markdown.
     #[arg(long)]
     report: Option<PathBuf>,
+    /// A native option, BACKEND:NAME=VALUE (repeatable), e.g. sqp:qp_solver=ipm.
+    #[arg(long = "option")]
+    native: Vec<String>,
 }
 
 #[derive(Serialize)]
@@ -139,12 +142,21 @@ fn run(args: Args) -> Result<()> {
         bail!("--starts must be at least 1");
     }
     let tol = Tolerances::parse(&args.agree_tol).map_err(anyhow::Error::msg)?;
-    let options = nlp::Options {
+    let mut options = nlp::Options {
         tolerance: args.tol,
         constraint_tolerance: Some(1e-8),
         max_iterations: Some(3000),
         ..nlp::Options::default()
     };
+    for text in &args.native {
+        let (backend, rest) = text
+            .split_once(':')
+            .ok_or_else(|| anyhow::anyhow!("--option {text}: expected BACKEND:NAME=VALUE"))?;
+        let (name, value) = rest
+            .split_once('=')
+            .ok_or_else(|| anyhow::anyhow!("--option {text}: expected BACKEND:NAME=VALUE"))?;
+        options.set_native(backend, name, nlp::NativeValue::parse(value));
+    }
     options.validate()?;
 
     let mut out = Output {

@@ -19,6 +19,9 @@ pub(crate) struct Filter {
     entries: Vec<(f64, f64)>,
     /// Below this violation, f-type steps are allowed.
     pub theta_min: f64,
+    /// Violations at or below this are feasible to the tolerance: between
+    /// two such points only the objective decides (their θ is rounding).
+    pub theta_floor: f64,
 }
 
 /// How a trial point compares.
@@ -32,11 +35,12 @@ pub(crate) enum Verdict {
 }
 
 impl Filter {
-    pub fn new(theta0: f64) -> Filter {
+    pub fn new(theta0: f64, theta_floor: f64) -> Filter {
         let scale = theta0.max(1.0);
         Filter {
             entries: vec![(1e4 * scale, f64::NEG_INFINITY)],
             theta_min: 1e-4 * scale,
+            theta_floor,
         }
     }
 
@@ -64,6 +68,14 @@ impl Filter {
         phi_t: f64,
         rounding: f64,
     ) -> Verdict {
+        if theta <= self.theta_floor && theta_t <= self.theta_floor {
+            let armijo = phi_t <= phi + ETA * alpha * slope.min(0.0) + rounding;
+            return if armijo {
+                Verdict::Armijo
+            } else {
+                Verdict::Rejected
+            };
+        }
         if self.dominated(theta_t, phi_t) {
             return Verdict::Rejected;
         }
@@ -91,7 +103,7 @@ mod tests {
 
     #[test]
     fn dominated_points_are_rejected_and_decrease_is_asked() {
-        let mut f = Filter::new(1.0);
+        let mut f = Filter::new(1.0, 0.0);
         f.add(0.5, 10.0);
         // Worse in both than a filter entry.
         assert_eq!(

@@ -165,6 +165,30 @@ impl Kkt {
         }
     }
 
+    /// The base's primal block `B̃` (upper triangle, compressed columns)
+    /// and `J` as `(row, column, value)` triplets.
+    pub fn split_base(&self) -> ((Vec<usize>, Vec<usize>, Vec<f64>), Vec<(usize, usize, f64)>) {
+        let (start, rows) = (self.pattern.col_start(), self.pattern.rows());
+        let mut colptr = vec![0usize];
+        let (mut rowval, mut nzval) = (Vec::new(), Vec::new());
+        for j in 0..self.n {
+            for p in start[j]..start[j + 1] {
+                rowval.push(rows[p]);
+                nzval.push(self.base[p]);
+            }
+            colptr.push(rowval.len());
+        }
+        let mut jac = Vec::new();
+        for i in 0..self.m {
+            for p in start[self.n + i]..start[self.n + i + 1] {
+                if rows[p] < self.n && self.base[p] != 0.0 {
+                    jac.push((i, rows[p], self.base[p]));
+                }
+            }
+        }
+        ((colptr, rowval, nzval), jac)
+    }
+
     /// `(B̃ d + Jᵀ λ, J d)` into `out` (length n + m) for `v = (d, λ)`.
     pub fn base_product(&self, v: &[f64], out: &mut [f64]) {
         out.fill(0.0);
@@ -211,7 +235,7 @@ impl Kkt {
     /// static regularisation.
     pub fn solve(&mut self, rhs: &[f64], x: &mut [f64]) {
         let start = Instant::now();
-        sparse::refine(&self.pattern, &self.exact, self.factor.as_ref(), rhs, x, 3);
+        sparse::refine(&self.pattern, &self.exact, self.factor.as_ref(), rhs, x, 10);
         self.time += start.elapsed();
     }
 }

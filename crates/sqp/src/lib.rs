@@ -47,6 +47,7 @@
 // Sparse kernels index several arrays by one position; iterators would hide that.
 #![allow(clippy::needless_range_loop)]
 
+mod conic;
 mod eval;
 mod filter;
 mod kkt;
@@ -61,7 +62,7 @@ use nlp::{
 };
 use sparse::Kind;
 
-pub use solve::{Exit, Settings};
+pub use solve::{Exit, QpSolver, Settings};
 
 /// The backend's name, also its key in [`nlp::Options::native`].
 pub const BACKEND_NAME: &str = "sqp";
@@ -129,6 +130,13 @@ pub fn native_options(options: &Options) -> Result<Settings, OptionsError> {
             "max_iter" => s.max_iter = count(value)?,
             "qp_max_iter" => s.qp_max_iter = count(value)?.max(1),
             "print_level" => s.print_level = count(value)?.min(1) as u8,
+            "qp_solver" => {
+                s.qp_solver = match value {
+                    NativeValue::Str(t) if t == "ipm" => QpSolver::Ipm,
+                    NativeValue::Str(t) if t == "clarabel" => QpSolver::Clarabel,
+                    _ => return Err(bad("expected ipm or clarabel")),
+                };
+            }
             "linear_solver" => {
                 let text = match value {
                     NativeValue::Str(t) => t.as_str(),
@@ -142,7 +150,7 @@ pub fn native_options(options: &Options) -> Result<Settings, OptionsError> {
             }
             _ => {
                 return Err(bad(
-                    "unknown sqp option (known: tol, acceptable_tol, constr_viol_tol, max_iter, qp_max_iter, print_level, linear_solver)",
+                    "unknown sqp option (known: tol, acceptable_tol, constr_viol_tol, max_iter, qp_max_iter, print_level, linear_solver, qp_solver)",
                 ))
             }
         }

@@ -224,6 +224,15 @@ pub(crate) fn solve(kkt: &mut Kkt, qp: &QpProblem, tol: f64, max_iter: usize) ->
     let (mut dy_aff, mut dzl_aff, mut dzu_aff) =
         (vec![0.0; total], vec![0.0; total], vec![0.0; total]);
     let gnorm = grad.iter().fold(1.0f64, |a, g| a.max(g.abs()));
+    let pnorm = (0..m).fold(1.0f64, |a, i| a.max((qp.c[i] - b[i]).abs()));
+    let mut best = (
+        f64::INFINITY,
+        Vec::new(),
+        Vec::new(),
+        Vec::new(),
+        Vec::new(),
+        Vec::new(),
+    );
     let mut failure = None;
     let mut iterations = 0;
     loop {
@@ -260,8 +269,21 @@ pub(crate) fn solve(kkt: &mut Kkt, qp: &QpProblem, tol: f64, max_iter: usize) ->
         let mu = if bounds > 0 { gap / bounds as f64 } else { 0.0 };
         let rd_norm = rd.iter().fold(0.0f64, |a, r| a.max(r.abs()));
         let rp_norm = rp.iter().fold(0.0f64, |a, r| a.max(r.abs()));
-        if rd_norm <= tol * gnorm.min(1e2) && rp_norm <= tol && mu <= 0.1 * tol {
+        // Residuals relative to the QP's data: the Newton systems give
+        // about 1e-12 of them, not an absolute accuracy.
+        let score = (rd_norm / gnorm).max(rp_norm / pnorm).max(10.0 * mu);
+        if score <= tol {
             break;
+        }
+        if score < best.0 {
+            best = (
+                score,
+                y.clone(),
+                lambda.clone(),
+                zl.clone(),
+                zu.clone(),
+                prod.clone(),
+            );
         }
         if iterations >= max_iter && std::env::var_os("SQP_DEBUG").is_some() {
             let jd = (0..total)
@@ -399,6 +421,12 @@ pub(crate) fn solve(kkt: &mut Kkt, qp: &QpProblem, tol: f64, max_iter: usize) ->
         // One step length: with B ≠ 0 the dual residual B y + g + Jᵀλ − z
         // only falls by (1 − α) when y and (λ, z) move together.
         let alpha = alpha_p.min(alpha_d);
+        if std::env::var_os("SQP_DEBUG_QP").is_some() {
+            let jd = (0..total)
+                .max_by(|&a, &b| rd[a].abs().total_cmp(&rd[b].abs()))
+                .unwrap_or(0);
+            eprintln!("   qp {iterations} (tol {tol:.1e}): alpha {alpha:.2e} (p {alpha_p:.2e} d {alpha_d:.2e}) rd {:.2e} at {jd} rp {:.2e} mu {mu:.2e}", rd[jd].abs(), rp.iter().fold(0.0f64, |a, r| a.max(r.abs())));
+        }
         let (alpha_p, alpha_d) = (alpha, alpha);
         for j in 0..total {
             y[j] += alpha_p * dy[j];
@@ -411,6 +439,16 @@ pub(crate) fn solve(kkt: &mut Kkt, qp: &QpProblem, tol: f64, max_iter: usize) ->
         dy_aff.fill(0.0);
         dzl_aff.fill(0.0);
         dzu_aff.fill(0.0);
+    }
+    // A failure after a good iterate (the Newton systems lose accuracy as μ
+    // falls) returns that iterate when it is within 100 tol.
+    if failure.is_some() && best.0 <= 100.0 * tol {
+        failure = None;
+        y = best.1;
+        lambda = best.2;
+        zl = best.3;
+        zu = best.4;
+        prod = best.5;
     }
     // The multipliers of the plain QP: its stationarity has B d + g, the
     // augmented one B d + g + ρ J_Eᵀ(J_E d + c_E − b_E), so λ_E gains ρ times

@@ -33,6 +33,24 @@ pub struct Settings {
     pub qp_max_iter: usize,
     /// 0 silent, 1 one line per iteration.
     pub print_level: u8,
+    /// The QP solver.
+    pub qp_solver: QpSolver,
+}
+
+/// Which solver takes the QP subproblems.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum QpSolver {
+    /// Our primal-dual interior-point method on [`sparse::Factor`].
+    Ipm,
+    /// Clarabel (pure Rust, its own LDLᵀ).
+    Clarabel,
+}
+
+fn solve_qp(which: QpSolver, kkt: &mut Kkt, qp: &QpProblem, tol: f64, max_iter: usize) -> QpResult {
+    match which {
+        QpSolver::Ipm => qp::solve(kkt, qp, tol, max_iter),
+        QpSolver::Clarabel => crate::conic::solve(kkt, qp, tol, max_iter),
+    }
 }
 
 impl Default for Settings {
@@ -46,6 +64,7 @@ impl Default for Settings {
             linear_solver: Kind::default_available(),
             qp_max_iter: 200,
             print_level: 0,
+            qp_solver: QpSolver::Ipm,
         }
     }
 }
@@ -264,7 +283,9 @@ pub(crate) fn solve(
     let mut lambda = vec![0.0; m];
     let (mut zl, mut zu) = (vec![0.0; n], vec![0.0; n]);
     let mut hess = vec![0.0; nnz_h];
-    let mut filter = Filter::new(violation(&s.c, &r_lo, &r_up).1);
+    let theta_floor = 1e-2 * settings.tol * (m.max(1) as f64);
+    let mut filter = Filter::new(violation(&s.c, &r_lo, &r_up).1, theta_floor);
+    let mut acceptable_streak = 0usize;
     let mut restoring = false;
     let mut restoration_entry = 0.0f64;
     let mut last_convex = (RHO_MIN * 10.0, 0.0f64);
@@ -378,6 +399,20 @@ pub(crate) fn solve(
             outcome.exit = Exit::Solved;
             return Ok(outcome);
         }
+        // Ipopt's acceptable termination: 15 iterations in a row below acceptable_tol.
+        if error <= settings.acceptable_tol && unscaled_viol <= settings.constr_viol_tol {
+            acceptable_streak += 1;
+            if acceptable_streak >= 15 {
+                outcome.exit = Exit::Acceptable;
+                outcome.message = format!(
+                    "15 iterations at KKT error below {:.0e}",
+                    settings.acceptable_tol
+                );
+                return Ok(outcome);
+            }
+        } else {
+            acceptable_streak = 0;
+        }
         if iteration >= settings.max_iter {
             fail!(
                 Exit::IterationLimit,
@@ -403,10 +438,7 @@ pub(crate) fn solve(
             d_lo[j] = (data.x_lower[j] - s.x[j]).max(-radius);
             d_up[j] = (data.x_upper[j] - s.x[j]).min(radius);
         }
-        let qp_tol = (0.01 * error.min(1.0) * error.min(1.0))
-            .clamp(0.1 * settings.tol, 1e-4)
-            .min(0.1 * error);
-        let qp_tol = qp_tol.max(1e-13);
+        let qp_tol = (0.01 * error).clamp(0.1 * settings.tol, 1e-6).max(1e-13);
 
         match convexify(&mut kkt, &hess, &s.jac, last_convex) {
             Ok(found) => last_convex = found,
@@ -417,6 +449,8 @@ pub(crate) fn solve(
         // The QP step, then the filter line search with one second-order
         // correction; restoration when the QP fails or no step is accepted.
         let mut taken: Option<(f64, Vec<f64>, QpResult)> = None;
+        let mut trial_error: Option<String> = None;
+        let mut qp_failure: Option<String> = None;
         if !restoring {
             let problem = QpProblem {
                 grad: &s.grad,
@@ -427,7 +461,13 @@ pub(crate) fn solve(
                 r_up: &r_up,
                 elastic: None,
             };
-            let qp = qp::solve(&mut kkt, &problem, qp_tol, settings.qp_max_iter);
+            let qp = solve_qp(
+                settings.qp_solver,
+                &mut kkt,
+                &problem,
+                qp_tol,
+                settings.qp_max_iter,
+            );
             outcome.qp_iterations += qp.iterations;
             if std::env::var_os("SQP_DEBUG").is_some() {
                 eprintln!(
@@ -441,14 +481,23 @@ pub(crate) fn solve(
                 let mut alpha = 1.0;
                 let mut tried_soc = false;
                 while alpha >= ALPHA_MIN {
-                    let (f_t, theta_t) = eval_or_fail!(try_point(
-                        &mut eval, &s.x, &qp.d, alpha, &fixed, sf, &sg, &r_lo, &r_up, &mut trial
-                    ));
+                    // A trial point where the model fails (a NaN, an error) is
+                    // rejected like one that increases both measures.
+                    let (f_t, theta_t) = try_point(
+                        &mut eval, &s.x, &qp.d, alpha, &fixed, sf, &sg, &r_lo, &r_up, &mut trial,
+                    )
+                    .unwrap_or_else(|e| {
+                        trial_error = Some(e);
+                        (f64::INFINITY, f64::INFINITY)
+                    });
                     let verdict = if tiny {
                         Verdict::Armijo
                     } else {
                         filter.judge(viol_l1, s.f, slope, alpha, theta_t, f_t, rounding)
                     };
+                    if std::env::var_os("SQP_DEBUG").is_some() {
+                        eprintln!("  ls alpha {alpha:.2e}: theta {viol_l1:.3e} -> {theta_t:.3e}, phi {:.6e} -> {f_t:.6e}, slope {slope:.2e}: {verdict:?}", s.f);
+                    }
                     if verdict != Verdict::Rejected {
                         if verdict == Verdict::Decrease {
                             filter.add(viol_l1, s.f);
@@ -457,7 +506,7 @@ pub(crate) fn solve(
                         taken = Some((alpha, qp.d.clone(), qp.clone()));
                         break;
                     }
-                    if alpha == 1.0 && !tried_soc && theta_t >= viol_l1 {
+                    if alpha == 1.0 && !tried_soc && theta_t >= viol_l1 && theta_t.is_finite() {
                         tried_soc = true;
                         // Second-order correction: the constraints re-linearised at x + d.
                         let c_soc: Vec<f64> =
@@ -471,7 +520,13 @@ pub(crate) fn solve(
                             r_up: &r_up,
                             elastic: None,
                         };
-                        let soc = qp::solve(&mut kkt, &problem, qp_tol, settings.qp_max_iter);
+                        let soc = solve_qp(
+                            settings.qp_solver,
+                            &mut kkt,
+                            &problem,
+                            qp_tol,
+                            settings.qp_max_iter,
+                        );
                         outcome.qp_iterations += soc.iterations;
                         if soc.failure.is_none() {
                             let (f_s, theta_s) = eval_or_fail!(try_point(
@@ -492,14 +547,25 @@ pub(crate) fn solve(
                     }
                     alpha *= 0.5;
                 }
-                if taken.is_none()
-                    && error <= settings.acceptable_tol
-                    && unscaled_viol <= settings.constr_viol_tol
-                {
-                    fail!(
-                        Exit::Acceptable,
-                        format!("line search failed at KKT error {error:.2e}")
-                    );
+            } else {
+                qp_failure = qp.failure.clone();
+            }
+            if taken.is_none()
+                && error <= settings.acceptable_tol
+                && unscaled_viol <= settings.constr_viol_tol
+            {
+                fail!(
+                    Exit::Acceptable,
+                    format!("no further progress at KKT error {error:.2e}")
+                );
+            }
+            if taken.is_none() && viol_l1 <= theta_floor {
+                match qp_failure {
+                    Some(why) => fail!(Exit::QpFailed, format!("QP failed at a feasible point: {why}")),
+                    None => fail!(
+                        Exit::LineSearchFailed,
+                        format!("no step decreases the objective at a feasible point (KKT error {error:.2e})")
+                    ),
                 }
             }
             if taken.is_none() {
@@ -522,7 +588,13 @@ pub(crate) fn solve(
                 r_up: &r_up,
                 elastic: Some(nu),
             };
-            let qp = qp::solve(&mut kkt, &problem, qp_tol.max(1e-10), settings.qp_max_iter);
+            let qp = solve_qp(
+                settings.qp_solver,
+                &mut kkt,
+                &problem,
+                qp_tol.max(1e-10),
+                settings.qp_max_iter,
+            );
             outcome.qp_iterations += qp.iterations;
             if let Some(why) = &qp.failure {
                 fail!(Exit::QpFailed, format!("restoration QP failed: {why}"));
