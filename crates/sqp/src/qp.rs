@@ -52,6 +52,9 @@ struct Aux {
     cost: f64,
 }
 
+/// The largest relative dual residual of an inexact QP solution that is used.
+const INEXACT: f64 = 1e-3;
+
 fn interior(v: f64, lo: f64, up: f64) -> f64 {
     let gap = up - lo;
     let push = if gap.is_finite() { 0.1 * gap } else { 1.0 };
@@ -275,9 +278,12 @@ pub(crate) fn solve(kkt: &mut Kkt, qp: &QpProblem, tol: f64, max_iter: usize) ->
         if score <= tol {
             break;
         }
-        if score < best.0 {
+        // The best iterate with the linearised constraints met, scored by
+        // its dual residual and complementarity.
+        let score_dual = (rd_norm / gnorm).max(10.0 * mu);
+        if rp_norm / pnorm <= tol.max(1e-10) && score_dual < best.0 {
             best = (
-                score,
+                score_dual,
                 y.clone(),
                 lambda.clone(),
                 zl.clone(),
@@ -440,9 +446,10 @@ pub(crate) fn solve(kkt: &mut Kkt, qp: &QpProblem, tol: f64, max_iter: usize) ->
         dzl_aff.fill(0.0);
         dzu_aff.fill(0.0);
     }
-    // A failure after a good iterate (the Newton systems lose accuracy as μ
-    // falls) returns that iterate when it is within 100 tol.
-    if failure.is_some() && best.0 <= 100.0 * tol {
+    // A failure after a feasible iterate of small dual residual (the Newton
+    // systems lose accuracy as μ falls) returns that iterate: an inexact
+    // step the line search still judges.
+    if failure.is_some() && best.0 <= INEXACT {
         failure = None;
         y = best.1;
         lambda = best.2;
@@ -460,6 +467,9 @@ pub(crate) fn solve(kkt: &mut Kkt, qp: &QpProblem, tol: f64, max_iter: usize) ->
                 lambda[i] += kkt.rho * (prod[n + i] + qp.c[i] - b[i]);
             }
         }
+    }
+    if failure.is_none() && !y.iter().chain(&lambda).all(|v| v.is_finite()) {
+        failure = Some("the QP solution is not finite".into());
     }
     QpResult {
         d: y[..n].to_vec(),

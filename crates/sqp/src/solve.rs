@@ -149,6 +149,9 @@ pub(crate) struct Outcome {
 fn violation(v: &[f64], lo: &[f64], up: &[f64]) -> (f64, f64) {
     let (mut max, mut sum) = (0.0f64, 0.0);
     for ((&x, &l), &u) in v.iter().zip(lo).zip(up) {
+        if x.is_nan() {
+            return (f64::INFINITY, f64::INFINITY);
+        }
         let e = (l - x).max(x - u).max(0.0);
         max = max.max(e);
         sum += e;
@@ -440,10 +443,6 @@ pub(crate) fn solve(
         }
         let qp_tol = (0.01 * error).clamp(0.1 * settings.tol, 1e-6).max(1e-13);
 
-        match convexify(&mut kkt, &hess, &s.jac, last_convex) {
-            Ok(found) => last_convex = found,
-            Err(msg) => fail!(Exit::QpFailed, msg),
-        }
         let rounding = 1e-14 * s.f.abs().max(1.0) + 1e-14 * viol_l1;
 
         // The QP step, then the filter line search with one second-order
@@ -452,6 +451,10 @@ pub(crate) fn solve(
         let mut trial_error: Option<String> = None;
         let mut qp_failure: Option<String> = None;
         if !restoring {
+            match convexify(&mut kkt, &hess, &s.jac, last_convex) {
+                Ok(found) => last_convex = found,
+                Err(msg) => fail!(Exit::QpFailed, msg),
+            }
             let problem = QpProblem {
                 grad: &s.grad,
                 c: &s.c,
@@ -579,11 +582,18 @@ pub(crate) fn solve(
             // steps that reduce the violation θ (Armijo on θ).
             let nu = RESTORATION_PENALTY;
             let zero = vec![0.0; n];
+            // Gauss–Newton on the equalities (the augmentation ρ J_Eᵀ J_E) plus
+            // a proximal term, not the Lagrangian's curvature.
+            let rho = last_convex.0.max(1.0);
+            kkt.set_base(&vec![0.0; nnz_h], RESTORATION_PROXIMAL * rho, &s.jac, rho);
+            // Only the real bounds: the proximal term keeps the step short.
+            let real_lo: Vec<f64> = (0..n).map(|j| data.x_lower[j] - s.x[j]).collect();
+            let real_up: Vec<f64> = (0..n).map(|j| data.x_upper[j] - s.x[j]).collect();
             let problem = QpProblem {
                 grad: &zero,
                 c: &s.c,
-                d_lo: &d_lo,
-                d_up: &d_up,
+                d_lo: &real_lo,
+                d_up: &real_up,
                 r_lo: &r_lo,
                 r_up: &r_up,
                 elastic: Some(nu),
@@ -705,10 +715,13 @@ fn convexify(
 
 /// The box `|d_j| ≤ BOX (1 + |x_j|)` of every QP: keeps the QP bounded and
 /// the interior-point iterates well centred; inactive near a solution.
-const BOX: f64 = 10.0;
+const BOX: f64 = 1.0;
 
 /// The shortest step the line search tries.
 const ALPHA_MIN: f64 = 1e-8;
+
+/// The proximal weight of the restoration QPs, relative to ρ.
+const RESTORATION_PROXIMAL: f64 = 1e-3;
 
 /// The ℓ1 weight of the violation in the restoration QPs (scaled units).
 const RESTORATION_PENALTY: f64 = 1e3;
@@ -734,6 +747,9 @@ fn try_point(
 ) -> Result<(f64, f64), String> {
     for j in 0..x.len() {
         trial.x[j] = if fixed[j] { x[j] } else { x[j] + alpha * d[j] };
+    }
+    if trial.x.iter().any(|v| !v.is_finite()) {
+        return Err("the step is not finite".into());
     }
     let f = eval.objective(&trial.x)? * sf;
     eval.constraints(&trial.x, &mut trial.c)?;
