@@ -384,6 +384,7 @@ mod tests {
             iterations: 10,
             wall_s: 0.5,
             callback_s: 0.1,
+            linear_s: None,
             build_s: 0.0,
             objective,
             max_violation: violation,

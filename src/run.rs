@@ -106,6 +106,10 @@ pub struct Run {
     pub wall_s: f64,
     /// Time inside our callbacks (s), all solves.
     pub callback_s: f64,
+    /// Time in the backend's factorisations and triangular solves (s), all
+    /// solves, where the backend measures it (the SQP).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub linear_s: Option<f64>,
     /// Time to transcribe the problem (s).
     pub build_s: f64,
     /// Objective (weighted criterion).
@@ -213,6 +217,7 @@ pub fn solve_case(case: &Case) -> Result<Solved, Error> {
     let mut best: Option<Solution> = None;
     let mut first: Option<Solution> = None;
     let (mut wall, mut callbacks) = (0.0, 0.0);
+    let mut linear: Option<f64> = None;
     let mut optima: Vec<f64> = Vec::new();
     for k in 0..starts {
         let z0 = if k == 0 {
@@ -246,6 +251,9 @@ pub fn solve_case(case: &Case) -> Result<Solved, Error> {
         };
         wall += s.wall_time;
         callbacks += s.callback_time;
+        if let Some(t) = s.linear_solver_time {
+            *linear.get_or_insert(0.0) += t;
+        }
         if s.status.kind.is_success() {
             if !optima
                 .iter()
@@ -282,6 +290,7 @@ pub fn solve_case(case: &Case) -> Result<Solved, Error> {
         iterations: solution.iterations,
         wall_s: wall,
         callback_s: callbacks,
+        linear_s: linear,
         build_s,
         objective: solution.objective,
         max_violation: solution.max_violation,

@@ -223,6 +223,7 @@ impl Ipopt {
             iterations: out.iterations,
             wall_time: out.wall_time,
             callback_time: out.callback_time,
+            linear_solver_time: None,
         })
     }
 }

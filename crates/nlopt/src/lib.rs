@@ -298,6 +298,7 @@ impl Solver for Slsqp {
             iterations: out.evaluations,
             wall_time: out.wall_time,
             callback_time: out.callback_time,
+            linear_solver_time: None,
         })
     }
 }

@@ -91,6 +91,10 @@ pub struct Solution {
     pub wall_time: f64,
     /// Wall-clock seconds spent inside the NLP callbacks.
     pub callback_time: f64,
+    /// Wall-clock seconds in the backend's sparse factorisations and
+    /// triangular solves, where the backend measures them (the SQP does;
+    /// Ipopt's C interface and NLopt do not report it).
+    pub linear_solver_time: Option<f64>,
 }
 
 impl Solution {

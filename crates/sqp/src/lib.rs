@@ -203,6 +203,7 @@ impl Sqp {
             iterations: out.iterations,
             wall_time: start.elapsed().as_secs_f64(),
             callback_time: out.callback_time.as_secs_f64(),
+            linear_solver_time: Some(out.linear_time.as_secs_f64()),
         };
         Ok(Detailed {
             solution,
