@@ -46,7 +46,7 @@ const FINDINGS: &[(&str, &str, &str, Finding, &str)] = &[
         "*",
         "sqp",
         Finding::MayFail,
-        "the pure-Rust SQP is unfinished: its interior-point QPs stall or its line search stops on most models",
+        "the pure-Rust SQP is unfinished: on some models its interior-point QPs lose accuracy near the solution or its restoration stops",
     ),
     (
         "gait",

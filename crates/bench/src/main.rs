@@ -82,6 +82,68 @@ struct Output {
     backends: BTreeMap<String, BackendInfo>,
     comparison: Vec<Comparison>,
     refused: Vec<String>,
+    /// Growth of the time per iteration with N_t, per case over `--grid`.
+    scaling: Vec<Scaling>,
+}
+
+/// Time per iteration against N_t for one case over several grids, and the
+/// least-squares slope of log(time per iteration) on log(N_t).
+#[derive(Serialize)]
+struct Scaling {
+    model: String,
+    variant: Option<String>,
+    criterion: String,
+    backend: String,
+    nt: Vec<usize>,
+    seconds_per_iteration: Vec<f64>,
+    linear_solver_share: Vec<Option<f64>>,
+    exponent: f64,
+}
+
+/// The cases solved on two or more grids (converged runs only).
+fn scaling(runs: &[Run]) -> Vec<Scaling> {
+    let mut groups: BTreeMap<(String, Option<String>, String, String), Vec<&Run>> = BTreeMap::new();
+    for r in runs.iter().filter(|r| r.succeeded() && r.iterations > 0) {
+        let key = (
+            r.model.clone(),
+            r.variant.clone(),
+            r.criterion.clone(),
+            r.backend.clone(),
+        );
+        groups.entry(key).or_default().push(r);
+    }
+    let mut out = Vec::new();
+    for ((model, variant, criterion, backend), mut rs) in groups {
+        rs.sort_by_key(|r| r.nt);
+        rs.dedup_by_key(|r| r.nt);
+        if rs.len() < 2 {
+            continue;
+        }
+        let per: Vec<f64> = rs.iter().map(|r| r.wall_s / r.iterations as f64).collect();
+        let (xs, ys): (Vec<f64>, Vec<f64>) = rs
+            .iter()
+            .zip(&per)
+            .map(|(r, p)| ((r.nt as f64).ln(), p.ln()))
+            .unzip();
+        let k = xs.len() as f64;
+        let (mx, my) = (xs.iter().sum::<f64>() / k, ys.iter().sum::<f64>() / k);
+        let sxy: f64 = xs.iter().zip(&ys).map(|(x, y)| (x - mx) * (y - my)).sum();
+        let sxx: f64 = xs.iter().map(|x| (x - mx).powi(2)).sum();
+        out.push(Scaling {
+            model,
+            variant,
+            criterion,
+            backend,
+            nt: rs.iter().map(|r| r.nt).collect(),
+            seconds_per_iteration: per,
+            linear_solver_share: rs
+                .iter()
+                .map(|r| r.linear_s.map(|t| t / r.wall_s))
+                .collect(),
+            exponent: sxy / sxx,
+        });
+    }
+    out
 }
 
 fn model_paths(names: &[String]) -> Result<Vec<PathBuf>> {
@@ -165,6 +227,7 @@ fn run(args: Args) -> Result<()> {
         backends: BTreeMap::new(),
         comparison: Vec::new(),
         refused: Vec::new(),
+        scaling: Vec::new(),
     };
     let mut usable: Vec<Backend> = Vec::new();
     for b in &backends {
@@ -279,6 +342,31 @@ fn run(args: Args) -> Result<()> {
         }
     }
     println!("\n{solved} of {total} solves converged");
+    out.scaling = scaling(&out.runs);
+    if !out.scaling.is_empty() {
+        println!("\ntime per iteration against N_t (fitted exponent p: time/iteration ~ N_t^p)");
+        for sc in &out.scaling {
+            let points: Vec<String> = sc
+                .nt
+                .iter()
+                .zip(&sc.seconds_per_iteration)
+                .zip(&sc.linear_solver_share)
+                .map(|((n, t), l)| match l {
+                    Some(l) => format!("{n}: {t:.2e} s ({:.0}% linear algebra)", 100.0 * l),
+                    None => format!("{n}: {t:.2e} s"),
+                })
+                .collect();
+            println!(
+                "  {} {} {} {}: p = {:.2}  [{}]",
+                sc.model,
+                sc.variant.as_deref().unwrap_or("-"),
+                sc.criterion,
+                sc.backend,
+                sc.exponent,
+                points.join(", ")
+            );
+        }
+    }
     if usable.len() > 1 {
         out.comparison = compare_all(&out.runs, &tol);
         println!("\n{}", text_report(&out.comparison, &tol));

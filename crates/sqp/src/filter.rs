@@ -58,6 +58,8 @@ impl Filter {
     /// Judges the trial `(theta_t, phi_t)` reached by step length `alpha`
     /// from `(theta, phi)` along a direction of slope `slope = ∇φᵀd`.
     /// `rounding` absorbs the noise of evaluating `φ`.
+    // The two points and the step between them: grouping them would only rename them.
+    #[allow(clippy::too_many_arguments)]
     pub fn judge(
         &self,
         theta: f64,

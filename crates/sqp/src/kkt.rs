@@ -20,6 +20,9 @@ pub(crate) const DELTA_PRIMAL: f64 = 1e-10;
 /// Static regularisation of the dual diagonal.
 pub(crate) const DELTA_DUAL: f64 = 1e-10;
 
+/// An upper triangle in compressed columns: column starts, rows, values.
+pub(crate) type UpperCsc = (Vec<usize>, Vec<usize>, Vec<f64>);
+
 pub(crate) struct Kkt {
     pub n: usize,
     pub m: usize,
@@ -167,7 +170,7 @@ impl Kkt {
 
     /// The base's primal block `B̃` (upper triangle, compressed columns)
     /// and `J` as `(row, column, value)` triplets.
-    pub fn split_base(&self) -> ((Vec<usize>, Vec<usize>, Vec<f64>), Vec<(usize, usize, f64)>) {
+    pub fn split_base(&self) -> (UpperCsc, Vec<(usize, usize, f64)>) {
         let (start, rows) = (self.pattern.col_start(), self.pattern.rows());
         let mut colptr = vec![0usize];
         let (mut rowval, mut nzval) = (Vec::new(), Vec::new());

@@ -291,12 +291,6 @@ pub(crate) fn solve(kkt: &mut Kkt, qp: &QpProblem, tol: f64, max_iter: usize) ->
                 prod.clone(),
             );
         }
-        if iterations >= max_iter && std::env::var_os("SQP_DEBUG").is_some() {
-            let jd = (0..total)
-                .max_by(|&a, &b| rd[a].abs().total_cmp(&rd[b].abs()))
-                .unwrap_or(0);
-            eprintln!("   worst dual {jd} (n {n}): rd {:.3e} lo {:.3e} up {:.3e} y {:.3e} zl {:.3e} zu {:.3e} fixed {}", rd[jd], lo[jd], up[jd], y[jd], zl[jd], zu[jd], fixed[jd]);
-        }
         if iterations >= max_iter {
             failure = Some(format!(
                 "no convergence in {max_iter} iterations (dual {rd_norm:.1e}, primal {rp_norm:.1e}, mu {mu:.1e})"
@@ -427,12 +421,6 @@ pub(crate) fn solve(kkt: &mut Kkt, qp: &QpProblem, tol: f64, max_iter: usize) ->
         // One step length: with B ≠ 0 the dual residual B y + g + Jᵀλ − z
         // only falls by (1 − α) when y and (λ, z) move together.
         let alpha = alpha_p.min(alpha_d);
-        if std::env::var_os("SQP_DEBUG_QP").is_some() {
-            let jd = (0..total)
-                .max_by(|&a, &b| rd[a].abs().total_cmp(&rd[b].abs()))
-                .unwrap_or(0);
-            eprintln!("   qp {iterations} (tol {tol:.1e}): alpha {alpha:.2e} (p {alpha_p:.2e} d {alpha_d:.2e}) rd {:.2e} at {jd} rp {:.2e} mu {mu:.2e}", rd[jd].abs(), rp.iter().fold(0.0f64, |a, r| a.max(r.abs())));
-        }
         let (alpha_p, alpha_d) = (alpha, alpha);
         for j in 0..total {
             y[j] += alpha_p * dy[j];

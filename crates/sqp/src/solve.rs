@@ -317,9 +317,6 @@ pub(crate) fn solve(
                 continue;
             }
             let r = (grad_l[j] - zl[j] + zu[j]).abs();
-            if r > dual && std::env::var_os("SQP_DEBUG").is_some() {
-                eprintln!("  dual {r:.2e} at {j}: grad_l {:.3e} zl {:.3e} zu {:.3e} x {:.4e} [{:.4e}, {:.4e}]", grad_l[j], zl[j], zu[j], s.x[j], data.x_lower[j], data.x_upper[j]);
-            }
             dual = dual.max(r);
             if data.x_lower[j].is_finite() {
                 compl = compl.max(zl[j] * (s.x[j] - data.x_lower[j]));
@@ -472,12 +469,6 @@ pub(crate) fn solve(
                 settings.qp_max_iter,
             );
             outcome.qp_iterations += qp.iterations;
-            if std::env::var_os("SQP_DEBUG").is_some() {
-                eprintln!(
-                    "  qp: {} iterations, {:?}, rho {:.1e} shift {:.1e}",
-                    qp.iterations, qp.failure, last_convex.0, last_convex.1
-                );
-            }
             if qp.failure.is_none() {
                 let slope: f64 = s.grad.iter().zip(&qp.d).map(|(g, d)| g * d).sum();
                 let tiny = inf_norm(&qp.d) <= 1e-15 * (1.0 + inf_norm(&s.x));
@@ -498,9 +489,6 @@ pub(crate) fn solve(
                     } else {
                         filter.judge(viol_l1, s.f, slope, alpha, theta_t, f_t, rounding)
                     };
-                    if std::env::var_os("SQP_DEBUG").is_some() {
-                        eprintln!("  ls alpha {alpha:.2e}: theta {viol_l1:.3e} -> {theta_t:.3e}, phi {:.6e} -> {f_t:.6e}, slope {slope:.2e}: {verdict:?}", s.f);
-                    }
                     if verdict != Verdict::Rejected {
                         if verdict == Verdict::Decrease {
                             filter.add(viol_l1, s.f);
@@ -650,9 +638,7 @@ pub(crate) fn solve(
         let (alpha, step, multipliers) = taken.expect("a step or an early return");
         step_norm = alpha * inf_norm(&step);
         // The QP's multipliers in full; the box's own are not the NLP's.
-        for i in 0..m {
-            lambda[i] = multipliers.lambda[i];
-        }
+        lambda.copy_from_slice(&multipliers.lambda);
         for j in 0..n {
             let real_lo = data.x_lower[j] - s.x[j] >= d_lo[j];
             let real_up = data.x_upper[j] - s.x[j] <= d_up[j];
