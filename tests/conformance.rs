@@ -42,13 +42,6 @@ enum Finding {
 /// (model, criterion, backend, finding, what was seen at N_t = 16).
 const FINDINGS: &[(&str, &str, &str, Finding, &str)] = &[
     (
-        "*",
-        "*",
-        "sqp",
-        Finding::MayFail,
-        "the pure-Rust SQP is unfinished: on some models its interior-point QPs lose accuracy near the solution or its restoration stops",
-    ),
-    (
         "gait",
         "ct",
         "nlopt",
@@ -75,6 +68,28 @@ const FINDINGS: &[(&str, &str, &str, Finding, &str)] = &[
         "nlopt",
         Finding::OtherObjective,
         "another local optimum, 12% lower than Ipopt's",
+    ),
+    (
+        "arm_sagittal",
+        "ct",
+        "sqp",
+        Finding::OtherObjective,
+        "another local optimum, 0.6% above Ipopt's (0.18122 vs 0.18010 at N_t = 16)",
+    ),
+    (
+        "weightlifting",
+        "ct",
+        "sqp",
+        Finding::OtherObjective,
+        "another local optimum (13.67 vs Ipopt's 1.28; SLSQP reaches the degenerate 0)",
+    ),
+    // Last: specific entries above take precedence.
+    (
+        "*",
+        "*",
+        "sqp",
+        Finding::MayFail,
+        "the pure-Rust SQP is unfinished: on some models its interior-point QPs lose accuracy near the solution or its restoration stops",
     ),
 ];
 
