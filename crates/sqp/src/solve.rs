@@ -306,49 +306,15 @@ pub(crate) fn solve(
     for iteration in 0.. {
         outcome.iterations = iteration;
         // The scaled KKT error at (x, λ, z), as Ipopt measures it.
-        grad_l.copy_from_slice(&s.grad);
-        for ((&(r, c), &jv), _) in data.jacobian.iter().zip(&s.jac).zip(0..) {
-            grad_l[c] += jv * lambda[r];
-        }
-        let mut dual = 0.0f64;
-        let mut compl = 0.0f64;
-        for j in 0..n {
-            if fixed[j] {
-                continue;
-            }
-            let r = (grad_l[j] - zl[j] + zu[j]).abs();
-            dual = dual.max(r);
-            if data.x_lower[j].is_finite() {
-                compl = compl.max(zl[j] * (s.x[j] - data.x_lower[j]));
-            }
-            if data.x_upper[j].is_finite() {
-                compl = compl.max(zu[j] * (data.x_upper[j] - s.x[j]));
-            }
-        }
-        for i in 0..m {
-            if !inequality[i] {
-                continue;
-            }
-            if lambda[i] < 0.0 {
-                compl = compl.max(if r_lo[i].is_finite() {
-                    -lambda[i] * (s.c[i] - r_lo[i])
-                } else {
-                    -lambda[i]
-                });
-            } else if lambda[i] > 0.0 {
-                compl = compl.max(if r_up[i].is_finite() {
-                    lambda[i] * (r_up[i] - s.c[i])
-                } else {
-                    lambda[i]
-                });
-            }
-        }
+        let shape = Shape {
+            data,
+            fixed: &fixed,
+            inequality: &inequality,
+            r_lo: &r_lo,
+            r_up: &r_up,
+        };
+        let (error, dual, compl) = kkt_error(&shape, &s, &lambda, &zl, &zu, &mut grad_l);
         let (primal, viol_l1) = violation(&s.c, &r_lo, &r_up);
-        let z_sum: f64 = zl.iter().chain(&zu).map(|z| z.abs()).sum();
-        let l_sum: f64 = lambda.iter().map(|l| l.abs()).sum();
-        let s_d = ((l_sum + z_sum) / (n + m).max(1) as f64).max(100.0) / 100.0;
-        let s_c = (z_sum / n.max(1) as f64).max(100.0) / 100.0;
-        let error = (dual / s_d).max(primal).max(compl / s_c);
         let unscaled_viol = data
             .g_lower
             .iter()
@@ -448,7 +414,13 @@ pub(crate) fn solve(
         let mut trial_error: Option<String> = None;
         let mut qp_failure: Option<String> = None;
         if !restoring {
-            match convexify(&mut kkt, &hess, &s.jac, last_convex) {
+            let pinned: Vec<bool> = (0..n)
+                .map(|j| {
+                    (data.x_lower[j].is_finite() && zl[j] > s.x[j] - data.x_lower[j])
+                        || (data.x_upper[j].is_finite() && zu[j] > data.x_upper[j] - s.x[j])
+                })
+                .collect();
+            match convexify(&mut kkt, &hess, &s.jac, &pinned, last_convex) {
                 Ok(found) => last_convex = found,
                 Err(msg) => fail!(Exit::QpFailed, msg),
             }
@@ -551,6 +523,29 @@ pub(crate) fn solve(
                 );
             }
             if taken.is_none() && viol_l1 <= theta_floor {
+                // Stalled at a feasible point: judge it with least-squares
+                // multipliers, which do not depend on the QP's accuracy.
+                if let Some((l2, zl2, zu2)) =
+                    least_squares_multipliers(&mut kkt, &shape, &s, &zl, &zu, nnz_h)
+                {
+                    let (e2, _, _) = kkt_error(&shape, &s, &l2, &zl2, &zu2, &mut grad_l);
+                    if e2 <= settings.acceptable_tol && unscaled_viol <= settings.constr_viol_tol {
+                        for i in 0..m {
+                            outcome.lambda[i] = l2[i] * sg[i] / sf;
+                        }
+                        for j in 0..n {
+                            outcome.z_lower[j] = zl2[j] / sf;
+                            outcome.z_upper[j] = zu2[j] / sf;
+                        }
+                        let (exit, what) = if e2 <= settings.tol {
+                            (Exit::Solved, "")
+                        } else {
+                            (Exit::Acceptable, "acceptable: ")
+                        };
+                        outcome.message = format!("{what}KKT error {e2:.2e} with least-squares multipliers (QP multipliers: {error:.2e})");
+                        fail!(exit, outcome.message.clone());
+                    }
+                }
                 match qp_failure {
                     Some(why) => fail!(Exit::QpFailed, format!("QP failed at a feasible point: {why}")),
                     None => fail!(
@@ -666,10 +661,15 @@ fn convexify(
     kkt: &mut Kkt,
     hess: &[f64],
     jac: &[f64],
+    pinned: &[bool],
     last: (f64, f64),
 ) -> Result<(f64, f64), String> {
     let (n, m) = (kkt.n, kkt.m);
-    let sigma = vec![0.0; n];
+    // Variables on an active bound leave the null space the test asks about.
+    let sigma: Vec<f64> = pinned
+        .iter()
+        .map(|&p| if p { RELAXED } else { 0.0 })
+        .collect();
     let relax = vec![RELAXED; m];
     let pd = |kkt: &mut Kkt, rho: f64, shift: f64| {
         kkt.set_base(hess, shift, jac, rho);
@@ -741,4 +741,126 @@ fn try_point(
     eval.constraints(&trial.x, &mut trial.c)?;
     trial.c.iter_mut().zip(sg).for_each(|(c, k)| *c *= k);
     Ok((f, violation(&trial.c, r_lo, r_up).1))
+}
+
+/// What the KKT error needs to know of the problem.
+struct Shape<'a> {
+    data: &'a ProblemData,
+    fixed: &'a [bool],
+    inequality: &'a [bool],
+    r_lo: &'a [f64],
+    r_up: &'a [f64],
+}
+
+/// Ipopt's scaled KKT error at `(x, λ, z)`: the largest of the dual
+/// infeasibility over `s_d`, the primal infeasibility and the
+/// complementarity over `s_c`; also the dual infeasibility and the
+/// complementarity themselves. `grad_l` is work space.
+fn kkt_error(
+    p: &Shape,
+    s: &State,
+    lambda: &[f64],
+    zl: &[f64],
+    zu: &[f64],
+    grad_l: &mut [f64],
+) -> (f64, f64, f64) {
+    let (n, m) = (p.data.n, p.data.m);
+    grad_l.copy_from_slice(&s.grad);
+    for (&(r, c), &jv) in p.data.jacobian.iter().zip(&s.jac) {
+        grad_l[c] += jv * lambda[r];
+    }
+    let (mut dual, mut compl) = (0.0f64, 0.0f64);
+    for j in (0..n).filter(|&j| !p.fixed[j]) {
+        dual = dual.max((grad_l[j] - zl[j] + zu[j]).abs());
+        if p.data.x_lower[j].is_finite() {
+            compl = compl.max(zl[j] * (s.x[j] - p.data.x_lower[j]));
+        }
+        if p.data.x_upper[j].is_finite() {
+            compl = compl.max(zu[j] * (p.data.x_upper[j] - s.x[j]));
+        }
+    }
+    for i in (0..m).filter(|&i| p.inequality[i]) {
+        if lambda[i] < 0.0 {
+            compl = compl.max(if p.r_lo[i].is_finite() {
+                -lambda[i] * (s.c[i] - p.r_lo[i])
+            } else {
+                -lambda[i]
+            });
+        } else if lambda[i] > 0.0 {
+            compl = compl.max(if p.r_up[i].is_finite() {
+                lambda[i] * (p.r_up[i] - s.c[i])
+            } else {
+                lambda[i]
+            });
+        }
+    }
+    let (primal, _) = violation(&s.c, p.r_lo, p.r_up);
+    let z_sum: f64 = zl.iter().chain(zu).map(|z| z.abs()).sum();
+    let l_sum: f64 = lambda.iter().map(|l| l.abs()).sum();
+    let s_d = ((l_sum + z_sum) / (n + m).max(1) as f64).max(100.0) / 100.0;
+    let s_c = (z_sum / n.max(1) as f64).max(100.0) / 100.0;
+    ((dual / s_d).max(primal).max(compl / s_c), dual, compl)
+}
+
+/// Least-squares multipliers at `x`: `λ` minimising the dual residual
+/// `‖∇f + Jᵀλ‖` over the variables off their bounds (bounds count as
+/// active where the current multiplier exceeds the distance, as in the
+/// QP), rows inactive where off their bounds, from one solve of
+/// `[W, Jᵀ; J, −D] [r; λ] = [−∇f; 0]` with `W` 1 on free and 1e8 on active
+/// variables; the active bounds' multipliers are then the residual there.
+fn least_squares_multipliers(
+    kkt: &mut Kkt,
+    p: &Shape,
+    s: &State,
+    zl: &[f64],
+    zu: &[f64],
+    nnz_h: usize,
+) -> Option<(Vec<f64>, Vec<f64>, Vec<f64>)> {
+    let (n, m) = (p.data.n, p.data.m);
+    const ACTIVE: f64 = 1e8;
+    let at_lo: Vec<bool> = (0..n)
+        .map(|j| p.data.x_lower[j].is_finite() && zl[j] > s.x[j] - p.data.x_lower[j])
+        .collect();
+    let at_up: Vec<bool> = (0..n)
+        .map(|j| p.data.x_upper[j].is_finite() && zu[j] > p.data.x_upper[j] - s.x[j])
+        .collect();
+    kkt.set_base(&vec![0.0; nnz_h], 0.0, &s.jac, 0.0);
+    let sigma: Vec<f64> = (0..n)
+        .map(|j| if at_lo[j] || at_up[j] { ACTIVE } else { 1.0 })
+        .collect();
+    let tight = |i: usize| {
+        s.c[i] - p.r_lo[i] <= 1e-8 * (1.0 + p.r_lo[i].abs())
+            || p.r_up[i] - s.c[i] <= 1e-8 * (1.0 + p.r_up[i].abs())
+    };
+    let dual: Vec<f64> = (0..m)
+        .map(|i| {
+            if p.inequality[i] && !tight(i) {
+                RELAXED
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    kkt.factor(&sigma, &dual).ok()?;
+    let mut rhs = vec![0.0; n + m];
+    for j in (0..n).filter(|&j| !p.fixed[j]) {
+        rhs[j] = -s.grad[j];
+    }
+    let mut sol = vec![0.0; n + m];
+    kkt.solve(&rhs, &mut sol);
+    let lambda: Vec<f64> = sol[n..].to_vec();
+    if !lambda.iter().all(|v| v.is_finite()) {
+        return None;
+    }
+    let mut r = s.grad.clone();
+    for (&(i, c), &jv) in p.data.jacobian.iter().zip(&s.jac) {
+        r[c] += jv * lambda[i];
+    }
+    let zl2: Vec<f64> = (0..n)
+        .map(|j| if at_lo[j] { r[j].max(0.0) } else { 0.0 })
+        .collect();
+    let zu2: Vec<f64> = (0..n)
+        .map(|j| if at_up[j] { (-r[j]).max(0.0) } else { 0.0 })
+        .collect();
+    Some((lambda, zl2, zu2))
 }
