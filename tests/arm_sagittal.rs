@@ -1,7 +1,7 @@
 //! The thesis' sagittal arm (§3.1) end to end with every available backend.
 
 mod common;
-use common::{finished_backends, model, options, reference_backend};
+use common::{available_backends, model, options, reference_backend};
 use optcon::tables::colinearity;
 use optcon::{solve_case, Case, GridOverride, Run};
 use tfe::Criterion;
@@ -32,7 +32,7 @@ fn solve(backend: optcon::Backend, criterion: Criterion, variant: Option<&str>) 
 
 #[test]
 fn each_criterion_minimises_its_own_term() {
-    for b in finished_backends() {
+    for b in available_backends() {
         let runs: Vec<Run> = Criterion::ALL
             .iter()
             .map(|&c| solve(b, c, None).run)

@@ -30,21 +30,6 @@ pub fn available_backends() -> Vec<Backend> {
         .collect()
 }
 
-/// Backends still being completed: the conformance suite runs them on every
-/// model (each failure a counted finding, each success checked against the
-/// reference), but tests of finished behaviour do not demand it of them yet.
-/// The pure-Rust SQP converges on 17 of the bench's 22 cases at N_t = 16
-/// (`bench --backend sqp --nt 16 --nk 17`), not yet on all.
-pub const UNFINISHED: &[Backend] = &[Backend::Sqp];
-
-/// The available backends that are not [`UNFINISHED`].
-pub fn finished_backends() -> Vec<Backend> {
-    available_backends()
-        .into_iter()
-        .filter(|b| !UNFINISHED.contains(b))
-        .collect()
-}
-
 /// The settings the bench uses.
 pub fn options() -> nlp::Options {
     nlp::Options {
