@@ -420,7 +420,14 @@ pub(crate) fn solve(
                         || (data.x_upper[j].is_finite() && zu[j] > data.x_upper[j] - s.x[j])
                 })
                 .collect();
-            match convexify(&mut kkt, &hess, &s.jac, &pinned, last_convex) {
+            let active_rows: Vec<bool> = (0..m)
+                .map(|i| {
+                    inequality[i]
+                        && ((lambda[i] < 0.0 && s.c[i] - r_lo[i] < -lambda[i])
+                            || (lambda[i] > 0.0 && r_up[i] - s.c[i] < lambda[i]))
+                })
+                .collect();
+            match convexify(&mut kkt, &hess, &s.jac, &pinned, &active_rows, last_convex) {
                 Ok(found) => last_convex = found,
                 Err(msg) => fail!(Exit::QpFailed, msg),
             }
@@ -662,15 +669,14 @@ fn convexify(
     hess: &[f64],
     jac: &[f64],
     pinned: &[bool],
+    active_rows: &[bool],
     last: (f64, f64),
 ) -> Result<(f64, f64), String> {
     let (n, m) = (kkt.n, kkt.m);
-    // Variables on an active bound leave the null space the test asks about.
-    let sigma: Vec<f64> = pinned
-        .iter()
-        .map(|&p| if p { RELAXED } else { 0.0 })
-        .collect();
-    let relax = vec![RELAXED; m];
+    // Variables on an active bound leave the null space the test asks
+    // about; active inequality rows restrict it like equalities.
+    let sigma: Vec<f64> = pinned.iter().map(|&p| if p { RELAXED } else { 0.0 }).collect();
+    let relax: Vec<f64> = active_rows.iter().map(|&a| if a { 0.0 } else { RELAXED }).collect();
     let pd = |kkt: &mut Kkt, rho: f64, shift: f64| {
         kkt.set_base(hess, shift, jac, rho);
         matches!(kkt.factor(&sigma, &relax), Ok(i) if i.positive == n && i.negative == m && kkt.regularised() == 0)
