@@ -291,6 +291,7 @@ pub(crate) fn solve(
     let mut acceptable_streak = 0usize;
     let mut restoring = false;
     let mut restoration_entry = 0.0f64;
+    let mut restoration_steps = 0usize;
     let mut last_convex = (RHO_MIN * 10.0, 0.0f64);
     let mut step_norm = f64::NAN;
     let (mut d_lo, mut d_up) = (vec![0.0; n], vec![0.0; n]);
@@ -564,10 +565,18 @@ pub(crate) fn solve(
             if taken.is_none() {
                 restoring = true;
                 restoration_entry = viol_l1;
+                restoration_steps = 0;
                 filter.add(viol_l1, s.f);
             }
         }
         if restoring {
+            restoration_steps += 1;
+            if restoration_steps > MAX_RESTORATION {
+                fail!(
+                    Exit::LineSearchFailed,
+                    format!("the restoration phase did not return to the filter in {MAX_RESTORATION} steps (violation {viol_l1:.3e} scaled, l1)")
+                );
+            }
             // Feasibility restoration: elastic QPs without the objective,
             // steps that reduce the violation θ (Armijo on θ).
             let nu = RESTORATION_PENALTY;
@@ -675,8 +684,14 @@ fn convexify(
     let (n, m) = (kkt.n, kkt.m);
     // Variables on an active bound leave the null space the test asks
     // about; active inequality rows restrict it like equalities.
-    let sigma: Vec<f64> = pinned.iter().map(|&p| if p { RELAXED } else { 0.0 }).collect();
-    let relax: Vec<f64> = active_rows.iter().map(|&a| if a { 0.0 } else { RELAXED }).collect();
+    let sigma: Vec<f64> = pinned
+        .iter()
+        .map(|&p| if p { RELAXED } else { 0.0 })
+        .collect();
+    let relax: Vec<f64> = active_rows
+        .iter()
+        .map(|&a| if a { 0.0 } else { RELAXED })
+        .collect();
     let pd = |kkt: &mut Kkt, rho: f64, shift: f64| {
         kkt.set_base(hess, shift, jac, rho);
         matches!(kkt.factor(&sigma, &relax), Ok(i) if i.positive == n && i.negative == m && kkt.regularised() == 0)
@@ -711,6 +726,9 @@ const BOX: f64 = 1.0;
 
 /// The shortest step the line search tries.
 const ALPHA_MIN: f64 = 1e-8;
+
+/// Restoration steps allowed before a solve gives up.
+const MAX_RESTORATION: usize = 30;
 
 /// The proximal weight of the restoration QPs, relative to ρ.
 const RESTORATION_PROXIMAL: f64 = 1e-3;
