@@ -107,6 +107,10 @@ fn finding(model: &str, criterion: &str, backend: &str) -> Option<(Finding, &'st
 fn tight() -> nlp::Options {
     let mut o = options();
     o.set_native("ipopt", "tol", nlp::NativeValue::Num(1e-10));
+    // Ipopt relaxes every bound by 1e-8 of its size by default, which lowers
+    // its objective by about 1e-6 relative on the gait models (where the
+    // multipliers are large): the reference must solve the same problem.
+    o.set_native("ipopt", "bound_relax_factor", nlp::NativeValue::Num(0.0));
     o
 }
 
