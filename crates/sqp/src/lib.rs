@@ -88,7 +88,8 @@ pub struct Detailed {
 
 /// The common options mapped onto [`Settings`], then the native ones
 /// (`tol`, `acceptable_tol`, `constr_viol_tol`, `max_iter`, `qp_max_iter`,
-/// `print_level`, `linear_solver` = `native` | `suitesparse`) on top.
+/// `print_level`, `linear_solver` = `native` | `suitesparse`, `qp_solver` =
+/// `ipm` | `clarabel`, `restoration_proximal`) on top.
 pub fn native_options(options: &Options) -> Result<Settings, OptionsError> {
     options.validate()?;
     if options.hessian == HessianMode::LimitedMemory {
@@ -130,6 +131,7 @@ pub fn native_options(options: &Options) -> Result<Settings, OptionsError> {
             "max_iter" => s.max_iter = count(value)?,
             "qp_max_iter" => s.qp_max_iter = count(value)?.max(1),
             "print_level" => s.print_level = count(value)?.min(1) as u8,
+            "restoration_proximal" => s.restoration_proximal = number(value)?,
             "qp_solver" => {
                 s.qp_solver = match value {
                     NativeValue::Str(t) if t == "ipm" => QpSolver::Ipm,
@@ -150,7 +152,7 @@ pub fn native_options(options: &Options) -> Result<Settings, OptionsError> {
             }
             _ => {
                 return Err(bad(
-                    "unknown sqp option (known: tol, acceptable_tol, constr_viol_tol, max_iter, qp_max_iter, print_level, linear_solver, qp_solver)",
+                    "unknown sqp option (known: tol, acceptable_tol, constr_viol_tol, max_iter, qp_max_iter, print_level, linear_solver, qp_solver, restoration_proximal)",
                 ))
             }
         }

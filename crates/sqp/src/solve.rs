@@ -35,6 +35,11 @@ pub struct Settings {
     pub print_level: u8,
     /// The QP solver.
     pub qp_solver: QpSolver,
+    /// The proximal weight of the restoration QPs, relative to ρ. 1e-6
+    /// solves the high jump at N_t = 32 (all four variants), where 1e-3
+    /// crawls in restoration, but the pure-Rust factorisation then fails on
+    /// the sagittal arm; 1e-3 is the default until that is understood.
+    pub restoration_proximal: f64,
 }
 
 /// Which solver takes the QP subproblems.
@@ -65,6 +70,7 @@ impl Default for Settings {
             qp_max_iter: 200,
             print_level: 0,
             qp_solver: QpSolver::Ipm,
+            restoration_proximal: 1e-3,
         }
     }
 }
@@ -584,7 +590,12 @@ pub(crate) fn solve(
             // Gauss–Newton on the equalities (the augmentation ρ J_Eᵀ J_E) plus
             // a proximal term, not the Lagrangian's curvature.
             let rho = last_convex.0.max(1.0);
-            kkt.set_base(&vec![0.0; nnz_h], RESTORATION_PROXIMAL * rho, &s.jac, rho);
+            kkt.set_base(
+                &vec![0.0; nnz_h],
+                settings.restoration_proximal * rho,
+                &s.jac,
+                rho,
+            );
             // Only the real bounds: the proximal term keeps the step short.
             let real_lo: Vec<f64> = (0..n).map(|j| data.x_lower[j] - s.x[j]).collect();
             let real_up: Vec<f64> = (0..n).map(|j| data.x_upper[j] - s.x[j]).collect();
@@ -729,9 +740,6 @@ const ALPHA_MIN: f64 = 1e-8;
 
 /// Restoration steps allowed before a solve gives up.
 const MAX_RESTORATION: usize = 30;
-
-/// The proximal weight of the restoration QPs, relative to ρ.
-const RESTORATION_PROXIMAL: f64 = 1e-3;
 
 /// The ℓ1 weight of the violation in the restoration QPs (scaled units).
 const RESTORATION_PENALTY: f64 = 1e3;
