@@ -131,7 +131,7 @@ pub fn native_options(options: &Options) -> Result<Settings, OptionsError> {
             "max_iter" => s.max_iter = count(value)?,
             "qp_max_iter" => s.qp_max_iter = count(value)?.max(1),
             "print_level" => s.print_level = count(value)?.min(1) as u8,
-            "restoration_proximal" => s.restoration_proximal = number(value)?,
+            "restoration_proximal" => s.restoration_proximal = Some(number(value)?),
             "qp_solver" => {
                 s.qp_solver = match value {
                     NativeValue::Str(t) if t == "ipm" => QpSolver::Ipm,

@@ -35,11 +35,12 @@ pub struct Settings {
     pub print_level: u8,
     /// The QP solver.
     pub qp_solver: QpSolver,
-    /// The proximal weight of the restoration QPs, relative to ρ. 1e-6
+    /// The proximal weight of the restoration QPs, relative to ρ; `None`:
+    /// 1e-6 with SuiteSparse, 1e-3 with the pure-Rust factorisation. 1e-6
     /// solves the high jump at N_t = 32 (all four variants), where 1e-3
-    /// crawls in restoration, but the pure-Rust factorisation then fails on
-    /// the sagittal arm; 1e-3 is the default until that is understood.
-    pub restoration_proximal: f64,
+    /// crawls in restoration; the pure-Rust LDLᵀ then fails on the sagittal
+    /// arm (10 instead of 16 of the bench's 22 cases at N_t = 16).
+    pub restoration_proximal: Option<f64>,
 }
 
 /// Which solver takes the QP subproblems.
@@ -70,7 +71,7 @@ impl Default for Settings {
             qp_max_iter: 200,
             print_level: 0,
             qp_solver: QpSolver::Ipm,
-            restoration_proximal: 1e-3,
+            restoration_proximal: None,
         }
     }
 }
@@ -192,6 +193,13 @@ pub(crate) fn solve(
     let (n, m) = (data.n, data.m);
     let fixed: Vec<bool> = (0..n).map(|j| data.x_lower[j] == data.x_upper[j]).collect();
     let equality: Vec<bool> = (0..m).map(|i| data.g_lower[i] == data.g_upper[i]).collect();
+    let restoration_proximal =
+        settings
+            .restoration_proximal
+            .unwrap_or(match settings.linear_solver {
+                Kind::SuiteSparse => 1e-6,
+                Kind::Native => 1e-3,
+            });
     let mut kkt = Kkt::new(
         n,
         m,
@@ -590,12 +598,7 @@ pub(crate) fn solve(
             // Gauss–Newton on the equalities (the augmentation ρ J_Eᵀ J_E) plus
             // a proximal term, not the Lagrangian's curvature.
             let rho = last_convex.0.max(1.0);
-            kkt.set_base(
-                &vec![0.0; nnz_h],
-                settings.restoration_proximal * rho,
-                &s.jac,
-                rho,
-            );
+            kkt.set_base(&vec![0.0; nnz_h], restoration_proximal * rho, &s.jac, rho);
             // Only the real bounds: the proximal term keeps the step short.
             let real_lo: Vec<f64> = (0..n).map(|j| data.x_lower[j] - s.x[j]).collect();
             let real_up: Vec<f64> = (0..n).map(|j| data.x_upper[j] - s.x[j]).collect();
