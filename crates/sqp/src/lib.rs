@@ -245,8 +245,8 @@ impl Solver for Sqp {
     }
 
     fn estimate(&self, n_vars: usize, n_constraints: usize) -> Option<Estimate> {
-        // The KKT factor of these banded problems holds about 40 entries
-        // per row (measured on the gait model), 12 bytes each, plus the
+        // A rough guess, not yet measured: about 40 factor entries per KKT
+        // row (these problems are banded in time), 12 bytes each, plus the
         // solver's vectors.
         let rows = (n_vars + n_constraints) as f64;
         Some(Estimate {

@@ -61,11 +61,12 @@ fn interior(v: f64, lo: f64, up: f64) -> f64 {
     v.max(lo + push).min(up - push)
 }
 
-/// The largest `α ≤ 1` with `v + α dv ≥ 0` scaled by `tau`, over the
-/// entries where `active`.
-fn step_to_boundary(v: &[f64], dv: &[f64], active: &[bool], tau: f64) -> f64 {
+/// The largest `α ≤ 1` with `v + α sign dv ≥ 0` scaled by `tau`, over the
+/// entries where `active` (`sign` −1 for distances to upper bounds).
+fn step_to_boundary(v: &[f64], dv: &[f64], sign: f64, active: &[bool], tau: f64) -> f64 {
     let mut alpha = 1.0f64;
     for ((&vi, &di), &on) in v.iter().zip(dv).zip(active) {
+        let di = sign * di;
         if on && di < 0.0 {
             alpha = alpha.min(-tau * vi / di);
         }
@@ -374,11 +375,10 @@ pub(crate) fn solve(kkt: &mut Kkt, qp: &QpProblem, tol: f64, max_iter: usize) ->
                 break;
             }
             // Centring from the affine step's complementarity.
-            let neg: Vec<f64> = dy.iter().map(|d| -d).collect();
-            let ap = step_to_boundary(&wl, &dy, &has_lo, 1.0)
-                .min(step_to_boundary(&wu, &neg, &has_up, 1.0));
-            let ad = step_to_boundary(&zl, &dzl, &has_lo, 1.0)
-                .min(step_to_boundary(&zu, &dzu, &has_up, 1.0));
+            let ap = step_to_boundary(&wl, &dy, 1.0, &has_lo, 1.0)
+                .min(step_to_boundary(&wu, &dy, -1.0, &has_up, 1.0));
+            let ad = step_to_boundary(&zl, &dzl, 1.0, &has_lo, 1.0)
+                .min(step_to_boundary(&zu, &dzu, 1.0, &has_up, 1.0));
             let mut gap_aff = 0.0;
             for j in 0..total {
                 if has_lo[j] {
@@ -413,11 +413,10 @@ pub(crate) fn solve(kkt: &mut Kkt, qp: &QpProblem, tol: f64, max_iter: usize) ->
             corrector = true;
         }
         let tau = (1.0 - mu).clamp(0.99, 0.9999);
-        let neg: Vec<f64> = dy.iter().map(|d| -d).collect();
-        let alpha_p =
-            step_to_boundary(&wl, &dy, &has_lo, tau).min(step_to_boundary(&wu, &neg, &has_up, tau));
-        let alpha_d = step_to_boundary(&zl, &dzl, &has_lo, tau)
-            .min(step_to_boundary(&zu, &dzu, &has_up, tau));
+        let alpha_p = step_to_boundary(&wl, &dy, 1.0, &has_lo, tau)
+            .min(step_to_boundary(&wu, &dy, -1.0, &has_up, tau));
+        let alpha_d = step_to_boundary(&zl, &dzl, 1.0, &has_lo, tau)
+            .min(step_to_boundary(&zu, &dzu, 1.0, &has_up, tau));
         // One step length: with B ≠ 0 the dual residual B y + g + Jᵀλ − z
         // only falls by (1 − α) when y and (λ, z) move together.
         let alpha = alpha_p.min(alpha_d);

@@ -572,7 +572,10 @@ pub(crate) fn solve(
                     Some(why) => fail!(Exit::QpFailed, format!("QP failed at a feasible point: {why}")),
                     None => fail!(
                         Exit::LineSearchFailed,
-                        format!("no step decreases the objective at a feasible point (KKT error {error:.2e})")
+                        format!(
+                            "no step decreases the objective at a feasible point (KKT error {error:.2e}){}",
+                            trial_error.map(|e| format!("; a trial point failed: {e}")).unwrap_or_default()
+                        )
                     ),
                 }
             }
