@@ -52,6 +52,10 @@ struct Aux {
     cost: f64,
 }
 
+/// The smallest starting bound multiplier, relative to the largest one
+/// that stationarity asks for (at least 1).
+const START_FLOOR: f64 = 1e-2;
+
 /// The largest relative dual residual of an inexact QP solution that is used.
 const INEXACT: f64 = 1e-3;
 
@@ -72,6 +76,15 @@ fn step_to_boundary(v: &[f64], dv: &[f64], sign: f64, active: &[bool], tau: f64)
         }
     }
     alpha
+}
+
+/// The barrier curvature an eliminated variable is divided by: exactly its
+/// own, not regularised. (A shift δ leaves δ·dy in the variable's dual
+/// residual, and an inactive slack's dy is of order 1/σ: 1e-10 left
+/// dual residuals of 1e-2 on the gait.) The floor only keeps a variable
+/// without curvature finite.
+fn curvature(sigma: f64) -> f64 {
+    sigma.max(1e-30)
 }
 
 /// Solves the QP. `tol` bounds the dual and primal residuals and the
@@ -161,6 +174,7 @@ pub(crate) fn solve(kkt: &mut Kkt, qp: &QpProblem, tol: f64, max_iter: usize) ->
             y[n + k] = part + 1e-2;
         }
     }
+    let mut lambda = vec![0.0; m];
     // Mehrotra's starting point: the Newton system with unit barrier
     // curvature on every bounded variable, solved once, so that unbounded
     // directions start near their optimum; then everything is pushed inside.
@@ -192,6 +206,7 @@ pub(crate) fn solve(kkt: &mut Kkt, qp: &QpProblem, tol: f64, max_iter: usize) ->
             let mut sol0 = vec![0.0; n + m];
             kkt.solve(&rhs0, &mut sol0);
             if sol0.iter().all(|v| v.is_finite()) {
+                lambda.copy_from_slice(&sol0[n..]);
                 for j in 0..n {
                     if !fixed[j] {
                         y[j] = interior(sol0[j], lo[j], up[j]);
@@ -205,20 +220,78 @@ pub(crate) fn solve(kkt: &mut Kkt, qp: &QpProblem, tol: f64, max_iter: usize) ->
             }
         }
     }
-    let mu0 = 1.0;
+    // The bound multipliers that meet stationarity at (y, λ) where their
+    // sign allows, then Mehrotra's shift, which balances the products
+    // w z. (z = μ/w instead puts huge multipliers on nearly fixed
+    // variables, and the dual residual they leave takes hundreds of
+    // short steps to remove.)
+    v[..n].copy_from_slice(&y[..n]);
+    v[n..].copy_from_slice(&lambda);
+    kkt.base_product(&v, &mut prod);
+    let stationarity = |j: usize| {
+        if j < n {
+            if fixed[j] {
+                0.0
+            } else {
+                prod[j] + grad[j]
+            }
+        } else {
+            let a = aux[j - n];
+            a.cost + a.coef * lambda[a.row]
+        }
+    };
     let mut zl: Vec<f64> = (0..total)
-        .map(|j| if has_lo[j] { mu0 / (y[j] - lo[j]) } else { 0.0 })
+        .map(|j| {
+            if has_lo[j] {
+                stationarity(j).max(0.0)
+            } else {
+                0.0
+            }
+        })
         .collect();
     let mut zu: Vec<f64> = (0..total)
-        .map(|j| if has_up[j] { mu0 / (up[j] - y[j]) } else { 0.0 })
+        .map(|j| {
+            if has_up[j] {
+                (-stationarity(j)).max(0.0)
+            } else {
+                0.0
+            }
+        })
         .collect();
-    let mut lambda = vec![0.0; m];
+    {
+        let (mut products, mut distances) = (0.0, 0.0);
+        for j in 0..total {
+            if has_lo[j] {
+                products += (y[j] - lo[j]) * zl[j];
+                distances += y[j] - lo[j];
+            }
+            if has_up[j] {
+                products += (up[j] - y[j]) * zu[j];
+                distances += up[j] - y[j];
+            }
+        }
+        let zscale = zl.iter().chain(&zu).fold(0.0f64, |a, z| a.max(*z));
+        let shift = if distances > 0.0 {
+            (0.5 * products / distances).max(START_FLOOR * zscale.max(1.0))
+        } else {
+            0.0
+        };
+        for j in 0..total {
+            if has_lo[j] {
+                zl[j] += shift;
+            }
+            if has_up[j] {
+                zu[j] += shift;
+            }
+        }
+    }
 
     let (mut rd, mut rp) = (vec![0.0; total], vec![0.0; m]);
     let (mut wl, mut wu) = (vec![0.0; total], vec![0.0; total]);
     let mut sigma = vec![0.0; total];
     let mut dual = vec![0.0; m];
     let (mut rhs, mut sol) = (vec![0.0; n + m], vec![0.0; n + m]);
+    let mut bdy = vec![0.0; n + m];
     let (mut dy, mut dzl, mut dzu, mut dlam) = (
         vec![0.0; total],
         vec![0.0; total],
@@ -316,7 +389,7 @@ pub(crate) fn solve(kkt: &mut Kkt, qp: &QpProblem, tol: f64, max_iter: usize) ->
         }
         dual.fill(0.0);
         for (k, a) in aux.iter().enumerate() {
-            dual[a.row] += 1.0 / (sigma[n + k] + DELTA_PRIMAL);
+            dual[a.row] += 1.0 / curvature(sigma[n + k]);
         }
         if let Err(e) = kkt.factor(&sigma[..n], &dual) {
             failure = Some(format!("KKT factorisation failed: {e}"));
@@ -351,13 +424,13 @@ pub(crate) fn solve(kkt: &mut Kkt, qp: &QpProblem, tol: f64, max_iter: usize) ->
                 rhs[n + i] = -rp[i];
             }
             for (k, a) in aux.iter().enumerate() {
-                rhs[n + a.row] -= a.coef * rho(n + k) / (sigma[n + k] + DELTA_PRIMAL);
+                rhs[n + a.row] -= a.coef * rho(n + k) / curvature(sigma[n + k]);
             }
             kkt.solve(&rhs, &mut sol);
             dy[..n].copy_from_slice(&sol[..n]);
             dlam.copy_from_slice(&sol[n..]);
             for (k, a) in aux.iter().enumerate() {
-                dy[n + k] = (rho(n + k) - a.coef * dlam[a.row]) / (sigma[n + k] + DELTA_PRIMAL);
+                dy[n + k] = (rho(n + k) - a.coef * dlam[a.row]) / curvature(sigma[n + k]);
             }
             for j in 0..total {
                 dzl[j] = if has_lo[j] {
@@ -398,6 +471,15 @@ pub(crate) fn solve(kkt: &mut Kkt, qp: &QpProblem, tol: f64, max_iter: usize) ->
             } else {
                 0.0
             };
+            let infeasibility = (rd_norm / gnorm).max(rp_norm / pnorm);
+            // Complementarity must not fall faster than the residuals: once
+            // μ is small the multipliers are stuck at their bounds and the
+            // dual residual can no longer be removed.
+            let centring = if infeasibility > 10.0 * mu {
+                centring.max(0.5)
+            } else {
+                centring
+            };
             target = centring * mu;
             // The second-order term helps only when the affine step is long;
             // after a short one it dominates the direction, so centre only.
@@ -417,10 +499,31 @@ pub(crate) fn solve(kkt: &mut Kkt, qp: &QpProblem, tol: f64, max_iter: usize) ->
             .min(step_to_boundary(&wu, &dy, -1.0, &has_up, tau));
         let alpha_d = step_to_boundary(&zl, &dzl, 1.0, &has_lo, tau)
             .min(step_to_boundary(&zu, &dzu, 1.0, &has_up, tau));
-        // One step length: with B ≠ 0 the dual residual B y + g + Jᵀλ − z
-        // only falls by (1 − α) when y and (λ, z) move together.
-        let alpha = alpha_p.min(alpha_d);
-        let (alpha_p, alpha_d) = (alpha, alpha);
+        // Separate primal and dual step lengths where they leave smaller
+        // residuals than one common length. (A common length stalls where a
+        // tight band, e.g. the gait's ±1e-5 m toe band, stops the primal
+        // step while the multipliers have far to go; separate lengths leave
+        // (α_p − α_d) B̃ dy in the dual residual, which is large where B̃ dy is.)
+        let (alpha_p, alpha_d) = {
+            let common = alpha_p.min(alpha_d);
+            v[..n].copy_from_slice(&dy[..n]);
+            v[n..].fill(0.0);
+            kkt.base_product(&v, &mut bdy);
+            let mut rd_split = 0.0f64;
+            for j in 0..total {
+                let b_dy = if j < n && !fixed[j] { bdy[j] } else { 0.0 };
+                rd_split =
+                    rd_split.max(((1.0 - alpha_d) * rd[j] + (alpha_p - alpha_d) * b_dy).abs());
+            }
+            let split = (rd_split / gnorm).max((1.0 - alpha_p) * rp_norm / pnorm);
+            let joint = (1.0 - common) * (rd_norm / gnorm).max(rp_norm / pnorm);
+            if split < joint {
+                (alpha_p, alpha_d)
+            } else {
+                (common, common)
+            }
+        };
+
         for j in 0..total {
             y[j] += alpha_p * dy[j];
             zl[j] += alpha_d * dzl[j];

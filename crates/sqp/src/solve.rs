@@ -601,7 +601,6 @@ pub(crate) fn solve(
             // Gauss–Newton on the equalities (the augmentation ρ J_Eᵀ J_E) plus
             // a proximal term, not the Lagrangian's curvature.
             let rho = last_convex.0.max(1.0);
-            kkt.set_base(&vec![0.0; nnz_h], restoration_proximal * rho, &s.jac, rho);
             // Only the real bounds: the proximal term keeps the step short.
             let real_lo: Vec<f64> = (0..n).map(|j| data.x_lower[j] - s.x[j]).collect();
             let real_up: Vec<f64> = (0..n).map(|j| data.x_upper[j] - s.x[j]).collect();
@@ -614,17 +613,30 @@ pub(crate) fn solve(
                 r_up: &r_up,
                 elastic: Some(nu),
             };
-            let qp = solve_qp(
-                settings.qp_solver,
-                &mut kkt,
-                &problem,
-                qp_tol.max(1e-10),
-                settings.qp_max_iter,
-            );
-            outcome.qp_iterations += qp.iterations;
-            if let Some(why) = &qp.failure {
-                fail!(Exit::QpFailed, format!("restoration QP failed: {why}"));
-            }
+            // A small proximal weight takes long steps, but leaves the
+            // KKT matrix nearly singular on the equalities' null space,
+            // where the factorisation can lose all accuracy (the gait at
+            // N_t = 16: residuals of 1e-3 that refinement cannot remove).
+            // A failed QP is retried with 100 times the weight.
+            let mut proximal = restoration_proximal;
+            let qp = loop {
+                kkt.set_base(&vec![0.0; nnz_h], proximal * rho, &s.jac, rho);
+                let qp = solve_qp(
+                    settings.qp_solver,
+                    &mut kkt,
+                    &problem,
+                    qp_tol.max(1e-10),
+                    settings.qp_max_iter,
+                );
+                outcome.qp_iterations += qp.iterations;
+                match &qp.failure {
+                    None => break qp,
+                    Some(_) if proximal < MAX_PROXIMAL => proximal *= 100.0,
+                    Some(why) => {
+                        fail!(Exit::QpFailed, format!("restoration QP failed: {why}"))
+                    }
+                }
+            };
             let lin: Vec<f64> = s.c.iter().zip(&qp.jd).map(|(c, j)| c + j).collect();
             let (_, theta_lin) = violation(&lin, &r_lo, &r_up);
             if theta_lin >= (1.0 - 1e-6) * viol_l1 {
@@ -743,6 +755,9 @@ const BOX: f64 = 1.0;
 
 /// The shortest step the line search tries.
 const ALPHA_MIN: f64 = 1e-8;
+
+/// The largest proximal weight of a restoration QP, relative to ρ.
+const MAX_PROXIMAL: f64 = 1e-1;
 
 /// Restoration steps allowed before a solve gives up.
 const MAX_RESTORATION: usize = 30;
