@@ -56,6 +56,12 @@ struct Aux {
 /// that stationarity asks for (at least 1).
 const START_FLOOR: f64 = 1e-2;
 
+/// The least centring while the residuals exceed ten times the average
+/// complementarity. (0.5 slowed the sagittal arm's QPs at N_t = 512 past
+/// their iteration limit; without a floor, the high jump's with T = 0.4 s
+/// stalled: 20 against 18 of the 22 thesis cases converge.)
+const CENTRING_HELD: f64 = 0.1;
+
 /// The largest relative dual residual of an inexact QP solution that is used.
 const INEXACT: f64 = 1e-3;
 
@@ -476,7 +482,7 @@ pub(crate) fn solve(kkt: &mut Kkt, qp: &QpProblem, tol: f64, max_iter: usize) ->
             // μ is small the multipliers are stuck at their bounds and the
             // dual residual can no longer be removed.
             let centring = if infeasibility > 10.0 * mu {
-                centring.max(0.5)
+                centring.max(CENTRING_HELD)
             } else {
                 centring
             };
