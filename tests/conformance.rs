@@ -33,10 +33,6 @@ enum Finding {
     Fails,
     /// The backend converges to a different objective than the reference.
     OtherObjective,
-    /// Work in progress: the backend may fail (a finding, counted), but
-    /// where it reports success its solution must pass every check and
-    /// agree with the reference — never a false success.
-    MayFail,
 }
 
 /// (model, criterion, backend, finding, what was seen at N_t = 16).
@@ -83,13 +79,12 @@ const FINDINGS: &[(&str, &str, &str, Finding, &str)] = &[
         Finding::OtherObjective,
         "another local optimum (13.67 vs Ipopt's 1.28; SLSQP reaches the degenerate 0)",
     ),
-    // Last: specific entries above take precedence.
     (
-        "*",
-        "*",
+        "weightlifting",
+        "cc",
         "sqp",
-        Finding::MayFail,
-        "the pure-Rust SQP is unfinished: on some models its interior-point QPs lose accuracy near the solution or its restoration stops",
+        Finding::Fails,
+        "the interior-point QPs stop converging at a feasible point below Ipopt's objective (0.707 vs 2.38); the QP's dual residual stalls near 1e-1",
     ),
 ];
 
@@ -154,7 +149,6 @@ fn every_backend_solves_every_model_and_criterion() {
         "no backend is available in this build"
     );
     let mut seen_findings = 0;
-    let mut unfinished = 0;
     for path in model_files() {
         let model = mechanics::load(&path).unwrap();
         for name in &model.problem.criteria {
@@ -203,14 +197,6 @@ fn every_backend_solves_every_model_and_criterion() {
                         seen_findings += 1;
                         continue;
                     }
-                    Some((Finding::MayFail, seen)) if !r.succeeded() => {
-                        eprintln!(
-                            "finding: {} {name} {b}: {} ({}) — {seen}",
-                            model.name, r.status, r.raw_status
-                        );
-                        unfinished += 1;
-                        continue;
-                    }
                     _ => check_solved(&r, scale, alpha, criterion),
                 }
                 match &reference {
@@ -246,9 +232,8 @@ fn every_backend_solves_every_model_and_criterion() {
     }
     let expected = FINDINGS
         .iter()
-        .filter(|f| f.3 != Finding::MayFail && backends.iter().any(|b| b.as_str() == f.2))
+        .filter(|f| backends.iter().any(|b| b.as_str() == f.2))
         .count();
-    eprintln!("{unfinished} cases of unfinished backends did not converge");
     assert_eq!(
         seen_findings, expected,
         "every listed finding was exercised"

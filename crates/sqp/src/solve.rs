@@ -1,7 +1,8 @@
 //! The SQP iteration: exact Hessian made convex on the constraints' null
-//! space by a diagonal shift chosen from the KKT inertia, an interior-point
-//! QP step, an ℓ1 merit line search with a second-order correction, and an
-//! elastic QP when the linearised constraints are inconsistent.
+//! space (an augmentation ρ J_Eᵀ J_E, then a diagonal shift, chosen from the
+//! KKT inertia), an interior-point QP step, a filter line search with a
+//! second-order correction, and a feasibility restoration of elastic QPs
+//! when no step is accepted or the linearised constraints are inconsistent.
 
 use std::ops::ControlFlow;
 use std::time::{Duration, Instant};
