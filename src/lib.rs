@@ -36,6 +36,7 @@ pub mod backends;
 pub mod compare;
 pub mod derived;
 pub mod export;
+pub mod memory;
 pub mod model;
 pub mod run;
 pub mod sweep;
@@ -43,7 +44,7 @@ pub mod tables;
 
 pub use backends::{parse_backends, Backend};
 pub use model::{transcribe, GridOverride, ModelDynamics};
-pub use run::{solve_case, Case, Run, Solved};
+pub use run::{solve_case, solve_case_from, Case, Run, Solved};
 
 /// Anything that stops a case from running (a non-converged solve is not an
 /// error: it is a [`Run`] with its status).

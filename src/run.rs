@@ -91,6 +91,10 @@ pub struct Run {
     pub n_vars: usize,
     /// Number of NLP constraint rows.
     pub n_constraints: usize,
+    /// Non-zeros of the constraint Jacobian.
+    pub jac_nnz: usize,
+    /// Non-zeros of the Lagrangian's Hessian (one triangle).
+    pub hess_nnz: usize,
     /// Shared status (`"solved"`, `"infeasible"`, …).
     pub status: String,
     /// The backend's own status name.
@@ -112,6 +116,17 @@ pub struct Run {
     pub linear_s: Option<f64>,
     /// Time to transcribe the problem (s).
     pub build_s: f64,
+    /// Peak resident memory of the process during the solves (MiB; Linux).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub peak_rss_mib: Option<f64>,
+    /// That peak less the resident memory before the solves (MiB): what
+    /// the solves themselves took.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub solve_rss_mib: Option<f64>,
+    /// N_t of the coarser solution this solve started from (grid
+    /// continuation), absent for a cold start.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub continued_from: Option<usize>,
     /// Objective (weighted criterion).
     pub objective: f64,
     /// Largest bound or constraint violation.
@@ -176,8 +191,15 @@ fn perturbed_start(p: &Transcription<ModelDynamics>, k: usize) -> Vec<f64> {
     z
 }
 
-/// Transcribes and solves one case.
+/// Transcribes and solves one case from its interpolated guess.
 pub fn solve_case(case: &Case) -> Result<Solved, Error> {
+    solve_case_from(case, None)
+}
+
+/// Transcribes and solves one case; with `start`, from that solution of the
+/// same case on another grid, moved onto this one ([`tfe::regrid`]) and
+/// clipped into the bounds (grid continuation: one start only).
+pub fn solve_case_from(case: &Case, start: Option<&Solved>) -> Result<Solved, Error> {
     let spec = match case.variant {
         Some(v) => case.model.problem.with_variant(v),
         None => case.model.problem.clone(),
@@ -212,15 +234,31 @@ pub fn solve_case(case: &Case) -> Result<Solved, Error> {
         }
     }
     let base = problem.initial().to_vec();
+    let warm: Option<Vec<f64>> = start.map(|from| {
+        let mut z = tfe::regrid(from.problem.grid(), &from.solution.x, problem.grid());
+        let (lo, up) = problem.variable_bounds();
+        for (i, x) in z.iter_mut().enumerate() {
+            *x = x.clamp(lo[i], up[i]);
+        }
+        z
+    });
 
-    let starts = case.starts.max(1);
+    let starts = if warm.is_some() {
+        1
+    } else {
+        case.starts.max(1)
+    };
+    crate::memory::reset_peak();
+    let resident_before = crate::memory::resident_mib();
     let mut best: Option<Solution> = None;
     let mut first: Option<Solution> = None;
     let (mut wall, mut callbacks) = (0.0, 0.0);
     let mut linear: Option<f64> = None;
     let mut optima: Vec<f64> = Vec::new();
     for k in 0..starts {
-        let z0 = if k == 0 {
+        let z0 = if let Some(z) = &warm {
+            z.clone()
+        } else if k == 0 {
             base.clone()
         } else {
             perturbed_start(&problem, k)
@@ -269,8 +307,16 @@ pub fn solve_case(case: &Case) -> Result<Solved, Error> {
             first = Some(s);
         }
     }
+    let peak_rss_mib = crate::memory::peak_mib();
     problem.set_initial_point(&base)?;
     let solution = best.or(first).expect("at least one start ran");
+    let (jac_nnz, hess_nnz) = {
+        use nlp::Nlp;
+        (
+            problem.jacobian_structure().len(),
+            problem.hessian_structure().len(),
+        )
+    };
     let g = *problem.grid();
     let costs = problem.cost_terms(&solution.x);
     let mut run = Run {
@@ -283,6 +329,8 @@ pub fn solve_case(case: &Case) -> Result<Solved, Error> {
         nk: g.nk,
         n_vars: problem.n_vars(),
         n_constraints: problem.n_constraints(),
+        jac_nnz,
+        hess_nnz,
         status: solution.status.kind.as_str().to_string(),
         raw_status: solution.status.raw_name.clone(),
         raw_code: solution.status.raw_code,
@@ -292,6 +340,11 @@ pub fn solve_case(case: &Case) -> Result<Solved, Error> {
         callback_s: callbacks,
         linear_s: linear,
         build_s,
+        peak_rss_mib,
+        solve_rss_mib: peak_rss_mib
+            .zip(resident_before)
+            .map(|(p, r)| (p - r).max(0.0)),
+        continued_from: start.map(|from| from.problem.grid().nt),
         objective: solution.objective,
         max_violation: solution.max_violation,
         costs: Costs::from_array(costs),

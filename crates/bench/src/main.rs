@@ -13,7 +13,7 @@ use optcon::compare::{compare_all, markdown_report, text_report, Comparison, Tol
 use optcon::tables::{
     colinearity, colinearity_table, cost_table, solve_header, solve_line, Colinearity,
 };
-use optcon::{parse_backends, solve_case, Backend, Case, GridOverride, Run};
+use optcon::{parse_backends, solve_case_from, Backend, Case, GridOverride, Run};
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -67,6 +67,11 @@ struct Args {
     /// A native option, BACKEND:NAME=VALUE (repeatable), e.g. sqp:qp_solver=ipm.
     #[arg(long = "option")]
     native: Vec<String>,
+    /// With --grid: solve the grids from coarse to fine, each started from
+    /// the previous grid's solution (states Hermite-interpolated, controls
+    /// linearly), and report the iterations at each level.
+    #[arg(long, requires = "grid")]
+    continuation: bool,
 }
 
 #[derive(Serialize)]
@@ -98,6 +103,26 @@ struct Scaling {
     seconds_per_iteration: Vec<f64>,
     linear_solver_share: Vec<Option<f64>>,
     exponent: f64,
+    /// Iterations at each grid.
+    iterations: Vec<usize>,
+    /// Share of the wall time in our callbacks at each grid.
+    callback_share: Vec<f64>,
+    /// Memory the solves took at each grid (MiB, peak less resident before).
+    solve_rss_mib: Vec<Option<f64>>,
+    /// Fitted exponent of that memory against N_t, where measured.
+    memory_exponent: Option<f64>,
+    /// Whether each grid started from the previous one's solution.
+    continuation: bool,
+}
+
+/// The least-squares slope of log y on log x.
+fn log_slope(points: &[(f64, f64)]) -> f64 {
+    let (xs, ys): (Vec<f64>, Vec<f64>) = points.iter().map(|(x, y)| (x.ln(), y.ln())).unzip();
+    let k = xs.len() as f64;
+    let (mx, my) = (xs.iter().sum::<f64>() / k, ys.iter().sum::<f64>() / k);
+    let sxy: f64 = xs.iter().zip(&ys).map(|(x, y)| (x - mx) * (y - my)).sum();
+    let sxx: f64 = xs.iter().map(|x| (x - mx).powi(2)).sum();
+    sxy / sxx
 }
 
 /// The cases solved on two or more grids (converged runs only).
@@ -120,15 +145,20 @@ fn scaling(runs: &[Run]) -> Vec<Scaling> {
             continue;
         }
         let per: Vec<f64> = rs.iter().map(|r| r.wall_s / r.iterations as f64).collect();
-        let (xs, ys): (Vec<f64>, Vec<f64>) = rs
+        let time_points: Vec<(f64, f64)> = rs
             .iter()
             .zip(&per)
-            .map(|(r, p)| ((r.nt as f64).ln(), p.ln()))
-            .unzip();
-        let k = xs.len() as f64;
-        let (mx, my) = (xs.iter().sum::<f64>() / k, ys.iter().sum::<f64>() / k);
-        let sxy: f64 = xs.iter().zip(&ys).map(|(x, y)| (x - mx) * (y - my)).sum();
-        let sxx: f64 = xs.iter().map(|x| (x - mx).powi(2)).sum();
+            .map(|(r, p)| (r.nt as f64, *p))
+            .collect();
+        let memory: Vec<Option<f64>> = rs.iter().map(|r| r.solve_rss_mib).collect();
+        let memory_points: Vec<(f64, f64)> = rs
+            .iter()
+            .filter_map(|r| {
+                r.solve_rss_mib
+                    .filter(|m| *m > 0.0)
+                    .map(|m| (r.nt as f64, m))
+            })
+            .collect();
         out.push(Scaling {
             model,
             variant,
@@ -140,10 +170,84 @@ fn scaling(runs: &[Run]) -> Vec<Scaling> {
                 .iter()
                 .map(|r| r.linear_s.map(|t| t / r.wall_s))
                 .collect(),
-            exponent: sxy / sxx,
+            exponent: log_slope(&time_points),
+            iterations: rs.iter().map(|r| r.iterations).collect(),
+            callback_share: rs.iter().map(|r| r.callback_s / r.wall_s).collect(),
+            solve_rss_mib: memory,
+            memory_exponent: (memory_points.len() >= 2).then(|| log_slope(&memory_points)),
+            continuation: rs.iter().any(|r| r.continued_from.is_some()),
         });
     }
     out
+}
+
+/// Per case solved on several grids: one line per grid, then the fitted
+/// growth exponents of time per iteration and of memory.
+fn print_scaling(runs: &[Run], scaling: &[Scaling]) {
+    println!(
+        "\nscaling with N_t (p: fitted exponent, time per iteration ~ N_t^p; memory the same)"
+    );
+    for sc in scaling {
+        println!(
+            "\n  {} {} {} {}{}",
+            sc.model,
+            sc.variant.as_deref().unwrap_or("-"),
+            sc.criterion,
+            sc.backend,
+            if sc.continuation {
+                ", grid continuation"
+            } else {
+                ""
+            }
+        );
+        println!(
+            "  {:>6} {:>8} {:>8} {:>9} {:>9} {:>5} {:>9} {:>10} {:>7} {:>7} {:>8} {:>14}",
+            "N_t",
+            "n_var",
+            "n_con",
+            "jac_nnz",
+            "hess_nnz",
+            "iter",
+            "wall_s",
+            "s/iter",
+            "callb%",
+            "linsol%",
+            "mem_MiB",
+            "objective"
+        );
+        for (i, &nt) in sc.nt.iter().enumerate() {
+            let Some(r) = runs.iter().find(|r| {
+                r.nt == nt
+                    && r.model == sc.model
+                    && r.variant == sc.variant
+                    && r.criterion == sc.criterion
+                    && r.backend == sc.backend
+                    && r.succeeded()
+            }) else {
+                continue;
+            };
+            println!(
+                "  {:>6} {:>8} {:>8} {:>9} {:>9} {:>5} {:>9.3} {:>10.3e} {:>7.1} {:>7} {:>8} {:>14.8e}",
+                nt,
+                r.n_vars,
+                r.n_constraints,
+                r.jac_nnz,
+                r.hess_nnz,
+                r.iterations,
+                r.wall_s,
+                sc.seconds_per_iteration[i],
+                100.0 * sc.callback_share[i],
+                sc.linear_solver_share[i].map_or("-".into(), |l| format!("{:.1}", 100.0 * l)),
+                sc.solve_rss_mib[i].map_or("-".into(), |m| format!("{m:.1}")),
+                r.objective
+            );
+        }
+        println!(
+            "  p(time/iteration) = {:.2}; p(memory) = {}",
+            sc.exponent,
+            sc.memory_exponent.map_or("-".into(), |p| format!("{p:.2}"))
+        );
+    }
 }
 
 fn model_paths(names: &[String]) -> Result<Vec<PathBuf>> {
@@ -172,6 +276,9 @@ fn main() -> std::process::ExitCode {
 
 fn print_run(r: &Run) {
     println!("{}", solve_line(r));
+    if let Some(from) = r.continued_from {
+        println!("    started from the solution at N_t = {from}");
+    }
     if !r.succeeded() && !r.status_message.is_empty() {
         println!("    {}", r.status_message);
     }
@@ -273,6 +380,13 @@ fn run(args: Args) -> Result<()> {
         .map(|p| mechanics::load(p))
         .collect::<Result<Vec<_>, _>>()?;
     let (mut solved, mut total) = (0, 0);
+    // The last solution of each case on a coarser grid (--continuation).
+    let mut previous: BTreeMap<(String, Option<String>, String, String), optcon::Solved> =
+        BTreeMap::new();
+    let mut grids = grids;
+    if args.continuation {
+        grids.sort_by_key(|g| g.nt);
+    }
     for model in &models {
         let mut problems: Vec<Option<&mechanics::file::Variant>> = vec![None];
         if !args.no_variants {
@@ -303,7 +417,18 @@ fn run(args: Args) -> Result<()> {
                             progress: false,
                             force: args.force,
                         };
-                        let s = match solve_case(&case) {
+                        let key = (
+                            model.name.clone(),
+                            variant.map(|v| v.name.clone()),
+                            name.clone(),
+                            backend.to_string(),
+                        );
+                        let start = if args.continuation {
+                            previous.get(&key)
+                        } else {
+                            None
+                        };
+                        let s = match solve_case_from(&case, start) {
                             Ok(s) => s,
                             Err(e @ optcon::Error::TooLarge { .. }) => {
                                 let line = format!("{} {name} {backend}: {e}", model.name);
@@ -320,7 +445,12 @@ fn run(args: Args) -> Result<()> {
                         print_run(&s.run);
                         total += 1;
                         solved += usize::from(s.run.succeeded());
-                        runs.push(s.run);
+                        runs.push(s.run.clone());
+                        if args.continuation && s.run.succeeded() {
+                            previous.insert(key, s);
+                        } else {
+                            previous.remove(&key);
+                        }
                     }
                     if variant.is_none() && runs.len() > 1 {
                         let refs: Vec<&Run> = runs.iter().collect();
@@ -344,28 +474,7 @@ fn run(args: Args) -> Result<()> {
     println!("\n{solved} of {total} solves converged");
     out.scaling = scaling(&out.runs);
     if !out.scaling.is_empty() {
-        println!("\ntime per iteration against N_t (fitted exponent p: time/iteration ~ N_t^p)");
-        for sc in &out.scaling {
-            let points: Vec<String> = sc
-                .nt
-                .iter()
-                .zip(&sc.seconds_per_iteration)
-                .zip(&sc.linear_solver_share)
-                .map(|((n, t), l)| match l {
-                    Some(l) => format!("{n}: {t:.2e} s ({:.0}% linear algebra)", 100.0 * l),
-                    None => format!("{n}: {t:.2e} s"),
-                })
-                .collect();
-            println!(
-                "  {} {} {} {}: p = {:.2}  [{}]",
-                sc.model,
-                sc.variant.as_deref().unwrap_or("-"),
-                sc.criterion,
-                sc.backend,
-                sc.exponent,
-                points.join(", ")
-            );
-        }
+        print_scaling(&out.runs, &out.scaling);
     }
     if usable.len() > 1 {
         out.comparison = compare_all(&out.runs, &tol);

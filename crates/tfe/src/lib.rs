@@ -26,6 +26,7 @@ pub mod grid;
 mod guess;
 pub mod outputs;
 pub mod problem;
+pub mod regrid;
 pub mod transcription;
 
 pub use costs::Criterion;
@@ -35,4 +36,5 @@ pub use guess::solve_dense;
 pub use problem::{
     CollocationConstraint, LinearRow, ProblemBuilder, ProblemError, Restriction, StationConstraint,
 };
+pub use regrid::regrid;
 pub use transcription::Transcription;
