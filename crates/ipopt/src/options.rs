@@ -15,6 +15,7 @@ const MAX_PRINT_LEVEL: u8 = 12;
 /// |---------------------------|-----------------------------------------------|
 /// | (always)                  | `linear_solver = "mumps"`                     |
 /// | (always)                  | `honor_original_bounds = "no"` (see below)    |
+/// | (always)                  | `mumps_permuting_scaling = 0` (measured: see the code) |
 /// | `tolerance`               | `tol`                                         |
 /// | `constraint_tolerance`    | `constr_viol_tol`                             |
 /// | `max_iterations`          | `max_iter`                                    |
@@ -55,6 +56,12 @@ pub fn native_options(options: &Options) -> Result<Vec<(String, NativeValue)>, O
 
     set(&mut out, "linear_solver", str_value("mumps"));
     set(&mut out, "honor_original_bounds", str_value("no"));
+    // No MC64 permutation and scaling of the KKT matrix by MUMPS: at the
+    // thesis grids 28 % less time (3.49 s to 2.50 s over the bench's 22
+    // cases), the consistent gait at N_t = 2048 in 19 s instead of more than
+    // 600 s, the sagittal arm at N_t = 2048 in 4.3 s instead of 10.7 s.
+    // (Overridable: `ipopt:mumps_permuting_scaling=7` is Ipopt's default.)
+    set(&mut out, "mumps_permuting_scaling", NativeValue::Int(0));
     if let Some(tol) = options.tolerance {
         set(&mut out, "tol", NativeValue::Num(tol));
     }
@@ -198,6 +205,7 @@ mod tests {
                     "honor_original_bounds".to_string(),
                     NativeValue::Str("no".into())
                 ),
+                ("mumps_permuting_scaling".to_string(), NativeValue::Int(0)),
                 ("print_level".to_string(), NativeValue::Int(0)),
                 ("sb".to_string(), NativeValue::Str("yes".into())),
             ]

@@ -8,6 +8,7 @@
 //! coordinates `s = (s_along, s_normal)` sits at `p_k + s₀ e(θ_k) + s₁ n(θ_k)`.
 
 use crate::ad::Real;
+use smallvec::{smallvec, SmallVec};
 
 /// One rigid segment.
 #[derive(Debug, Clone, PartialEq)]
@@ -97,14 +98,20 @@ fn cross<T: Real>(a: [T; 2], b: [T; 2]) -> T {
 
 /// Absolute angles, rates and accelerations of every segment and the joint
 /// positions, velocities and accelerations: the forward pass.
+/// Per-segment values on the stack for chains of up to 8 segments: the
+/// derivatives evaluate the dynamics once per dual direction, and heap
+/// buffers here were a tenth of Ipopt's run time (malloc and free, `perf` on
+/// the sagittal arm at N_t = 2048).
+type PerSegment<T> = SmallVec<[T; 8]>;
+
 struct Kinematics<T> {
-    e: Vec<[T; 2]>,
-    n: Vec<[T; 2]>,
-    rate: Vec<T>,
-    accel: Vec<T>,
-    joint: Vec<[T; 2]>,
-    joint_vel: Vec<[T; 2]>,
-    joint_acc: Vec<[T; 2]>,
+    e: PerSegment<[T; 2]>,
+    n: PerSegment<[T; 2]>,
+    rate: PerSegment<T>,
+    accel: PerSegment<T>,
+    joint: PerSegment<[T; 2]>,
+    joint_vel: PerSegment<[T; 2]>,
+    joint_acc: PerSegment<[T; 2]>,
 }
 
 impl Chain {
@@ -118,7 +125,7 @@ impl Chain {
         self.points.iter().position(|p| p.name == name)
     }
 
-    fn map_angles<T: Real>(&self, q: &[T], offset: bool) -> Vec<T> {
+    fn map_angles<T: Real>(&self, q: &[T], offset: bool) -> PerSegment<T> {
         let nd = self.n_dof();
         (0..self.segments.len())
             .map(|k| {
@@ -139,13 +146,13 @@ impl Chain {
         let ns = self.segments.len();
         let zero = T::cst(0.0);
         let mut k = Kinematics {
-            e: Vec::with_capacity(ns),
-            n: Vec::with_capacity(ns),
+            e: PerSegment::with_capacity(ns),
+            n: PerSegment::with_capacity(ns),
             rate,
             accel,
-            joint: vec![[T::cst(self.base[0]), T::cst(self.base[1])]],
-            joint_vel: vec![[zero, zero]],
-            joint_acc: vec![[zero, zero]],
+            joint: smallvec![[T::cst(self.base[0]), T::cst(self.base[1])]],
+            joint_vel: smallvec![[zero, zero]],
+            joint_acc: smallvec![[zero, zero]],
         };
         for (i, seg) in self.segments.iter().enumerate() {
             let (c, s) = (theta[i].cos(), theta[i].sin());
@@ -215,8 +222,8 @@ impl Chain {
         let ns = self.segments.len();
         let zero = T::cst(0.0);
         // Net "inertial minus applied" force on each segment and its moment about the proximal joint.
-        let mut force = vec![[zero, zero]; ns];
-        let mut moment: Vec<T> = (0..ns)
+        let mut force: PerSegment<[T; 2]> = smallvec![[zero, zero]; ns];
+        let mut moment: PerSegment<T> = (0..ns)
             .map(|k| kin.accel[k] * self.segments[k].inertia)
             .collect();
         let g = self.gravity;
@@ -241,7 +248,7 @@ impl Chain {
             force[k] = [force[k][0] - f[0], force[k][1] - f[1]];
             moment[k] = moment[k] - cross(arm, f);
         }
-        let mut tau = vec![zero; ns];
+        let mut tau: PerSegment<T> = smallvec![zero; ns];
         let mut distal = [zero, zero];
         for k in (0..ns).rev() {
             let l = self.segments[k].length;
@@ -320,7 +327,7 @@ impl Chain {
 
     /// Absolute segment angles θ = A q + θ₀, rad.
     pub fn segment_angles(&self, q: &[f64]) -> Vec<f64> {
-        self.map_angles(q, true)
+        self.map_angles(q, true).into_vec()
     }
 
     /// The Lagrangian `T − V` (kinetic minus potential energy of gravity and
@@ -357,7 +364,7 @@ impl Chain {
     /// Positions of all joints, base first, distal end of the last segment last.
     pub fn joint_positions(&self, q: &[f64]) -> Vec<[f64; 2]> {
         let zeros = vec![0.0; q.len()];
-        self.kinematics(q, &zeros, &zeros).joint
+        self.kinematics(q, &zeros, &zeros).joint.into_vec()
     }
 
     /// Whole-body centre of mass position and velocity.
