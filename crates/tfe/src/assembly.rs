@@ -28,7 +28,54 @@ impl Local {
     }
 }
 
+/// Collocation points per thread below which evaluation stays on one thread
+/// (a thread costs tens of microseconds to start).
+const POINTS_PER_THREAD: usize = 256;
+
+/// Calls `work(first_point, outputs)` on contiguous blocks of collocation
+/// points (global index `2j + Gauss point`), `stride` outputs per point, one
+/// block per thread where that pays. Every output is written by exactly one
+/// call with the same arithmetic, so the values do not depend on the number
+/// of threads; the first block's error is reported.
+fn for_point_blocks(
+    max_threads: usize,
+    n_points: usize,
+    stride: usize,
+    out: &mut [f64],
+    work: impl Fn(usize, &mut [f64]) -> Result<(), EvalError> + Sync,
+) -> Result<(), EvalError> {
+    let threads = (n_points / POINTS_PER_THREAD).clamp(1, max_threads.max(1));
+    let out = &mut out[..n_points * stride];
+    if threads == 1 || stride == 0 {
+        return work(0, out);
+    }
+    let per = n_points.div_ceil(threads);
+    std::thread::scope(|scope| {
+        let work = &work;
+        let handles: Vec<_> = out
+            .chunks_mut(per * stride)
+            .enumerate()
+            .map(|(b, chunk)| scope.spawn(move || work(b * per, chunk)))
+            .collect();
+        let mut result = Ok(());
+        for h in handles {
+            let r = h
+                .join()
+                .unwrap_or_else(|panic| std::panic::resume_unwind(panic));
+            if result.is_ok() {
+                result = r;
+            }
+        }
+        result
+    })
+}
+
 impl<D: Dynamics> Transcription<D> {
+    /// The collocation data of global point `p = 2j + Gauss point`.
+    fn point(&self, p: usize) -> (usize, &crate::transcription::Collocation) {
+        (p / 2, &self.points[p / 2][p % 2])
+    }
+
     /// q and q̇ at station j into the scratch space.
     fn station_state(&self, z: &[f64], j: usize, l: &mut Local) {
         let g = &self.grid;
@@ -96,23 +143,25 @@ impl<D: Dynamics> Nlp for Transcription<D> {
     fn constraints(&self, z: &[f64], out: &mut [f64]) -> Result<(), EvalError> {
         let g = &self.grid;
         let nd = g.nd;
-        let mut l = Local::new(nd, g.nc);
-        for (j, pts) in self.points.iter().enumerate() {
-            for (gp, p) in pts.iter().enumerate() {
+        for_point_blocks(self.threads, 2 * g.nt, nd, out, |p0, rows| {
+            let mut l = Local::new(nd, g.nc);
+            for (k, row) in rows.chunks_mut(nd).enumerate() {
+                let (j, p) = self.point(p0 + k);
                 local_state(g, z, j, &p.weights, &mut l.q, &mut l.v, &mut l.a);
                 controls(g, z, p.control_interval, p.control_s, &mut l.c);
                 self.dynamics
                     .inverse_dynamics(&l.q, &l.v, &l.a, &mut l.id)?;
-                let row0 = (2 * j + gp) * nd;
-                for i in 0..nd {
+                for (i, r) in row.iter_mut().enumerate() {
                     let act: f64 = self.control_cols[i]
                         .iter()
                         .map(|&c| self.dynamics.actuation(i, c) * l.c[c])
                         .sum();
-                    out[row0 + i] = l.id[i] - act;
+                    *r = l.id[i] - act;
                 }
             }
-        }
+            Ok(())
+        })?;
+        let mut l = Local::new(nd, g.nc);
         let mut row = self.n_equilibrium_rows();
         for r in &self.linear_rows {
             out[row] = r.terms.iter().map(|&(k, w)| w * z[k]).sum();
@@ -146,32 +195,41 @@ impl<D: Dynamics> Nlp for Transcription<D> {
         let g = &self.grid;
         let nd = g.nd;
         let nx = 3 * nd;
-        let mut l = Local::new(nd, g.nc);
-        let mut jl = vec![0.0; nd * nx];
-        let mut pos = 0;
-        for (j, pts) in self.points.iter().enumerate() {
-            for p in pts {
+        // Every point has the same entries: N_d rows of 4 N_d state and
+        // 2 per actuating control.
+        let stride: usize = (0..nd)
+            .map(|i| 4 * nd + 2 * self.control_cols[i].len())
+            .sum();
+        for_point_blocks(self.threads, 2 * g.nt, stride, values, |p0, block| {
+            let mut l = Local::new(nd, g.nc);
+            let mut jl = vec![0.0; nd * nx];
+            for (k, out) in block.chunks_mut(stride).enumerate() {
+                let (j, p) = self.point(p0 + k);
                 local_state(g, z, j, &p.weights, &mut l.q, &mut l.v, &mut l.a);
                 self.dynamics.jacobian(&l.q, &l.v, &l.a, &mut jl)?;
                 let w = &p.weights;
+                let mut pos = 0;
                 for i in 0..nd {
                     let row = &jl[i * nx..(i + 1) * nx];
                     for m in 0..nd {
                         let (dq, dv, da) = (row[m], row[nd + m], row[2 * nd + m]);
                         for s in 0..4 {
-                            values[pos] = dq * w.q[s] + dv * w.v[s] + da * w.a[s];
+                            out[pos] = dq * w.q[s] + dv * w.v[s] + da * w.a[s];
                             pos += 1;
                         }
                     }
                     for &c in &self.control_cols[i] {
                         let e = self.dynamics.actuation(i, c);
-                        values[pos] = -e * (1.0 - p.control_s);
-                        values[pos + 1] = -e * p.control_s;
+                        out[pos] = -e * (1.0 - p.control_s);
+                        out[pos + 1] = -e * p.control_s;
                         pos += 2;
                     }
                 }
             }
-        }
+            Ok(())
+        })?;
+        let mut l = Local::new(nd, g.nc);
+        let mut pos = 2 * g.nt * stride;
         for r in &self.linear_rows {
             for &(_, w) in &r.terms {
                 values[pos] = w;
@@ -237,21 +295,46 @@ impl<D: Dynamics> Nlp for Transcription<D> {
         let nx = 3 * nd;
         let nl = 4 * nd;
         values.fill(0.0);
-        let mut l = Local::new(nd, g.nc);
-        let mut hx = vec![0.0; nx * nx];
-        for (j, pts) in self.points.iter().enumerate() {
-            let slots = &self.hess_slots[j];
-            for (gp, p) in pts.iter().enumerate() {
-                let row0 = (2 * j + gp) * nd;
-                let lam = &lambda[row0..row0 + nd];
-                if lam.iter().all(|x| *x == 0.0) {
+        // The points' dynamics Hessians in parallel, then their scatter into
+        // the shared interval blocks in point order.
+        {
+            let mut point_hessians = self
+                .point_hessians
+                .lock()
+                .unwrap_or_else(|poisoned| poisoned.into_inner());
+            let nx2 = nx * nx;
+            for_point_blocks(
+                self.threads,
+                2 * g.nt,
+                nx2,
+                &mut point_hessians,
+                |p0, block| {
+                    let mut l = Local::new(nd, g.nc);
+                    for (k, hx) in block.chunks_mut(nx2).enumerate() {
+                        let (j, p) = self.point(p0 + k);
+                        let row0 = (p0 + k) * nd;
+                        let lam = &lambda[row0..row0 + nd];
+                        if lam.iter().all(|x| *x == 0.0) {
+                            hx.fill(0.0);
+                            continue;
+                        }
+                        local_state(g, z, j, &p.weights, &mut l.q, &mut l.v, &mut l.a);
+                        self.dynamics.hessian(&l.q, &l.v, &l.a, lam, hx)?;
+                    }
+                    Ok(())
+                },
+            )?;
+            for (point, hx) in point_hessians.chunks(nx2).take(2 * g.nt).enumerate() {
+                let row0 = point * nd;
+                if lambda[row0..row0 + nd].iter().all(|x| *x == 0.0) {
                     continue;
                 }
-                local_state(g, z, j, &p.weights, &mut l.q, &mut l.v, &mut l.a);
-                self.dynamics.hessian(&l.q, &l.v, &l.a, lam, &mut hx)?;
-                scatter_point_hessian(nd, &hx, &p.weights, slots, values);
+                let (j, p) = self.point(point);
+                scatter_point_hessian(nd, hx, &p.weights, &self.hess_slots[j], values);
             }
         }
+        let mut l = Local::new(nd, g.nc);
+        let mut hx = vec![0.0; nx * nx];
         let n2 = 2 * nd;
         let mut h = vec![0.0; n2 * n2];
         let mut row = self.n_equilibrium_rows() + self.linear_rows.len();

@@ -7,8 +7,9 @@ use nlp::EvalError;
 ///
 /// [`Dynamics::inverse_dynamics`] is the left side `ID(q, v, a)`; `E_c` is
 /// constant. Derivatives are with respect to the local variables
-/// `x = (q, v, a)`, `3 N_d` of them.
-pub trait Dynamics {
+/// `x = (q, v, a)`, `3 N_d` of them. `Sync`: the collocation points are
+/// evaluated on several threads.
+pub trait Dynamics: Sync {
     /// N_d.
     fn n_dof(&self) -> usize;
     /// N_c.

@@ -57,6 +57,11 @@ pub struct Transcription<D: Dynamics> {
     pub(crate) hess_slots: Vec<Vec<usize>>,
     /// Constant cost Hessian entries as (slot, value).
     pub(crate) hess_cost: Vec<(usize, f64)>,
+    /// Per collocation point, its `3N_d × 3N_d` dynamics Hessian, kept
+    /// between calls so that the Hessian evaluation does not allocate.
+    pub(crate) point_hessians: std::sync::Mutex<Vec<f64>>,
+    /// Most threads the evaluation may use (default: the machine's cores).
+    pub(crate) threads: usize,
     pub(crate) initial: Vec<f64>,
     pub(crate) fixed_names: HashMap<usize, String>,
 }
@@ -310,11 +315,19 @@ impl<D: Dynamics> Transcription<D> {
             hess_structure: hess,
             hess_slots,
             hess_cost,
+            point_hessians: std::sync::Mutex::new(vec![0.0; 2 * nt * 9 * g.nd * g.nd]),
+            threads: std::thread::available_parallelism().map_or(1, |n| n.get()),
             initial: vec![0.0; n],
             fixed_names,
         };
         t.initial = t.interpolated_guess();
         Ok(t)
+    }
+
+    /// Limits the threads that evaluate the collocation points (at least 1).
+    /// The values do not depend on it: each is computed by one thread.
+    pub fn set_threads(&mut self, threads: usize) {
+        self.threads = threads.max(1);
     }
 
     /// The grid and layout.
