@@ -16,6 +16,7 @@ const MAX_PRINT_LEVEL: u8 = 12;
 /// | (always)                  | `linear_solver = "mumps"`                     |
 /// | (always)                  | `honor_original_bounds = "no"` (see below)    |
 /// | (always)                  | `mumps_permuting_scaling = 0` (measured: see the code) |
+/// | (always)                  | `mumps_pivot_order = 6` (reproducible: see the code) |
 /// | `tolerance`               | `tol`                                         |
 /// | `constraint_tolerance`    | `constr_viol_tol`                             |
 /// | `max_iterations`          | `max_iter`                                    |
@@ -62,6 +63,13 @@ pub fn native_options(options: &Options) -> Result<Vec<(String, NativeValue)>, O
     // 600 s, the sagittal arm at N_t = 2048 in 4.3 s instead of 10.7 s.
     // (Overridable: `ipopt:mumps_permuting_scaling=7` is Ipopt's default.)
     set(&mut out, "mumps_permuting_scaling", NativeValue::Int(0));
+    // A fixed fill-in ordering (QAMD): MUMPS' automatic choice picks METIS
+    // on large grids, and there the same solve took 47 to 64 iterations
+    // from run to run (the consistent gait at N_t = 512; the first step
+    // already differed). With QAMD three runs gave 62 iterations each; the
+    // gait at N_t = 2048 took 11.9 s against 15 to 17 s, the 22 thesis cases
+    // 2.86 s against 2.15 s. `ipopt:mumps_pivot_order=7` is Ipopt's default.
+    set(&mut out, "mumps_pivot_order", NativeValue::Int(6));
     if let Some(tol) = options.tolerance {
         set(&mut out, "tol", NativeValue::Num(tol));
     }
@@ -206,6 +214,7 @@ mod tests {
                     NativeValue::Str("no".into())
                 ),
                 ("mumps_permuting_scaling".to_string(), NativeValue::Int(0)),
+                ("mumps_pivot_order".to_string(), NativeValue::Int(6)),
                 ("print_level".to_string(), NativeValue::Int(0)),
                 ("sb".to_string(), NativeValue::Str("yes".into())),
             ]
