@@ -46,4 +46,3 @@ fn two_threads_give_the_values_of_one() {
     assert_eq!(a, b, "Hessian");
     assert!(a.iter().any(|v| *v != 0.0));
 }
-
