@@ -25,10 +25,6 @@ pub trait Real:
     fn sin(self) -> Self;
     /// Cosine.
     fn cos(self) -> Self;
-    /// Sine and cosine from one evaluation of the real part's.
-    fn sin_cos(self) -> (Self, Self) {
-        (self.sin(), self.cos())
-    }
 }
 
 impl Real for f64 {
@@ -43,9 +39,6 @@ impl Real for f64 {
     }
     fn cos(self) -> Self {
         f64::cos(self)
-    }
-    fn sin_cos(self) -> (Self, Self) {
-        f64::sin_cos(self)
     }
 }
 
@@ -107,10 +100,6 @@ impl Real for Dual {
     }
     fn cos(self) -> Self {
         Dual::new(self.re.cos(), -self.eps * self.re.sin())
-    }
-    fn sin_cos(self) -> (Self, Self) {
-        let (s, c) = self.re.sin_cos();
-        (Dual::new(s, self.eps * c), Dual::new(c, -self.eps * s))
     }
 }
 
@@ -216,10 +205,6 @@ impl Real for HyperDual {
         let (s, c) = self.re.sin_cos();
         self.chain(c, -s, -c)
     }
-    fn sin_cos(self) -> (Self, Self) {
-        let (s, c) = self.re.sin_cos();
-        (self.chain(s, c, -s), self.chain(c, -s, -c))
-    }
 }
 
 /// A vector function written once for any scalar, so that its derivatives
@@ -296,15 +281,6 @@ mod tests {
         let dfdx = y.sin() - 2.0 * x * (x * x).sin() * y * 3.0 - 1.0;
         assert!((d.eps - dfdx).abs() < 1e-14);
         assert_eq!(d.re, f(x, y));
-    }
-
-    #[test]
-    fn sin_cos_is_sin_and_cos() {
-        let h = HyperDual::new(0.3, 1.5, -0.7);
-        assert_eq!(h.sin_cos(), (h.sin(), h.cos()));
-        let d = Dual::new(-1.1, 2.0);
-        assert_eq!(d.sin_cos(), (d.sin(), d.cos()));
-        assert_eq!(Real::sin_cos(0.4f64), (0.4f64.sin(), 0.4f64.cos()));
     }
 
     #[test]

@@ -155,7 +155,7 @@ impl Chain {
             joint_acc: smallvec![[zero, zero]],
         };
         for (i, seg) in self.segments.iter().enumerate() {
-            let (s, c) = theta[i].sin_cos();
+            let (c, s) = (theta[i].cos(), theta[i].sin());
             let e = [c, s];
             let n = [-s, c];
             let (w, wd) = (k.rate[i], k.accel[i]);
