@@ -2,7 +2,7 @@
 //! starts the fine solve at the fine solution's neighbourhood.
 
 mod common;
-use common::{available_backends, model, options};
+use common::{model, options};
 use optcon::{solve_case, solve_case_from, Case, GridOverride};
 use tfe::Criterion;
 
@@ -23,36 +23,33 @@ fn case(m: &mechanics::ModelFile, backend: optcon::Backend, nt: usize) -> Case<'
     }
 }
 
+/// Ipopt only: SLSQP is dense (the fine grid is beyond its size limit), and
+/// the SQP started this way stalls next to the solution (a finding: its QP
+/// multipliers do not meet the tolerance; see the issue notes).
 #[test]
+#[cfg(feature = "ipopt")]
 fn a_warm_fine_solve_matches_the_cold_one_in_fewer_iterations() {
     let m = model("arm_sagittal");
-    for b in available_backends() {
-        // SLSQP is dense (the fine grid is beyond its size limit); the SQP
-        // started this way stalls next to the solution (a finding: its QP
-        // multipliers do not meet the tolerance; issue notes).
-        if b != optcon::Backend::Ipopt {
-            continue;
-        }
-        let coarse = solve_case(&case(&m, b, 32)).unwrap();
-        assert!(coarse.run.succeeded(), "{b} coarse: {}", coarse.run.status);
-        let cold = solve_case(&case(&m, b, 128)).unwrap();
-        let warm = solve_case_from(&case(&m, b, 128), Some(&coarse)).unwrap();
-        assert!(cold.run.succeeded() && warm.run.succeeded(), "{b}");
-        assert_eq!(warm.run.continued_from, Some(32));
-        assert_eq!(cold.run.continued_from, None);
-        let rel = (warm.run.objective - cold.run.objective).abs() / cold.run.objective;
-        assert!(
-            rel < 1e-6,
-            "{b}: warm {} vs cold {}",
-            warm.run.objective,
-            cold.run.objective
-        );
-        assert!(
-            warm.run.iterations < cold.run.iterations,
-            "{b}: warm {} iterations, cold {}",
-            warm.run.iterations,
-            cold.run.iterations
-        );
-        assert!(warm.run.jac_nnz > 0 && warm.run.hess_nnz > 0);
-    }
+    let b = optcon::Backend::Ipopt;
+    let coarse = solve_case(&case(&m, b, 32)).unwrap();
+    assert!(coarse.run.succeeded(), "coarse: {}", coarse.run.status);
+    let cold = solve_case(&case(&m, b, 128)).unwrap();
+    let warm = solve_case_from(&case(&m, b, 128), Some(&coarse)).unwrap();
+    assert!(cold.run.succeeded() && warm.run.succeeded());
+    assert_eq!(warm.run.continued_from, Some(32));
+    assert_eq!(cold.run.continued_from, None);
+    let rel = (warm.run.objective - cold.run.objective).abs() / cold.run.objective;
+    assert!(
+        rel < 1e-6,
+        "warm {} vs cold {}",
+        warm.run.objective,
+        cold.run.objective
+    );
+    assert!(
+        warm.run.iterations < cold.run.iterations,
+        "warm {} iterations, cold {}",
+        warm.run.iterations,
+        cold.run.iterations
+    );
+    assert!(warm.run.jac_nnz > 0 && warm.run.hess_nnz > 0);
 }

@@ -59,7 +59,7 @@ const START_FLOOR: f64 = 1e-2;
 /// The least centring while the residuals exceed ten times the average
 /// complementarity. (0.5 slowed the sagittal arm's QPs at N_t = 512 past
 /// their iteration limit; without a floor, the high jump's with T = 0.4 s
-/// stalled: 20 against 18 of the 22 thesis cases converge.)
+/// stalled: 20 against 19 of the 22 thesis cases converge.)
 const CENTRING_HELD: f64 = 0.1;
 
 /// The largest relative dual residual of an inexact QP solution that is used.

@@ -303,6 +303,8 @@ impl<D: Dynamics> Nlp for Transcription<D> {
                 .lock()
                 .unwrap_or_else(|poisoned| poisoned.into_inner());
             let nx2 = nx * nx;
+            // Sized on the first call: backends without an exact Hessian never pay for it.
+            point_hessians.resize(2 * g.nt * nx2, 0.0);
             for_point_blocks(
                 self.threads,
                 2 * g.nt,
@@ -324,11 +326,8 @@ impl<D: Dynamics> Nlp for Transcription<D> {
                     Ok(())
                 },
             )?;
-            for (point, hx) in point_hessians.chunks(nx2).take(2 * g.nt).enumerate() {
-                let row0 = point * nd;
-                if lambda[row0..row0 + nd].iter().all(|x| *x == 0.0) {
-                    continue;
-                }
+            // Points with λ = 0 hold zeros and add nothing.
+            for (point, hx) in point_hessians.chunks(nx2).enumerate() {
                 let (j, p) = self.point(point);
                 scatter_point_hessian(nd, hx, &p.weights, &self.hess_slots[j], values);
             }

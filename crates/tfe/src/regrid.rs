@@ -4,9 +4,8 @@
 //! control stations. A cubic motion and a linear control history survive
 //! the move exactly, whatever the two grids.
 
-use crate::basis::StateWeights;
 use crate::grid::{Grid, Kind};
-use crate::transcription::{controls, local_state};
+use crate::transcription::{controls, state_at_time};
 
 /// The unknowns `z` on grid `to` from the unknowns `z_from` on grid `from`.
 /// Both grids must describe the same movement: same duration, coordinates
@@ -31,10 +30,7 @@ pub fn regrid(from: &Grid, z_from: &[f64], to: &Grid) -> Vec<f64> {
     let mut z = vec![0.0; to.n_vars()];
     let (mut q, mut v, mut a) = (vec![0.0; from.nd], vec![0.0; from.nd], vec![0.0; from.nd]);
     for j in 0..=to.nt {
-        let x = (to.station_time(j) / from.h()).clamp(0.0, from.nt as f64);
-        let interval = (x.floor() as usize).min(from.nt - 1);
-        let w = StateWeights::at(x - interval as f64, from.h());
-        local_state(from, z_from, interval, &w, &mut q, &mut v, &mut a);
+        state_at_time(from, z_from, to.station_time(j), &mut q, &mut v, &mut a);
         for m in 0..to.nd {
             z[to.q(j, m, Kind::Value)] = q[m];
             z[to.q(j, m, Kind::Rate)] = v[m];

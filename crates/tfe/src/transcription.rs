@@ -315,7 +315,7 @@ impl<D: Dynamics> Transcription<D> {
             hess_structure: hess,
             hess_slots,
             hess_cost,
-            point_hessians: std::sync::Mutex::new(vec![0.0; 2 * nt * 9 * g.nd * g.nd]),
+            point_hessians: std::sync::Mutex::new(Vec::new()),
             threads: std::thread::available_parallelism().map_or(1, |n| n.get()),
             initial: vec![0.0; n],
             fixed_names,
@@ -428,11 +428,8 @@ impl<D: Dynamics> Transcription<D> {
     /// q, v and a of every coordinate at time t from the unknowns z.
     pub fn state_at(&self, z: &[f64], t: f64) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
         let g = &self.grid;
-        let x = (t / g.h()).clamp(0.0, g.nt as f64);
-        let j = (x.floor() as usize).min(g.nt - 1);
-        let w = StateWeights::at(x - j as f64, g.h());
         let mut out = (vec![0.0; g.nd], vec![0.0; g.nd], vec![0.0; g.nd]);
-        local_state(g, z, j, &w, &mut out.0, &mut out.1, &mut out.2);
+        state_at_time(g, z, t, &mut out.0, &mut out.1, &mut out.2);
         out
     }
 
@@ -485,6 +482,21 @@ impl<D: Dynamics> Transcription<D> {
         controls(&self.grid, z, k, s, &mut c);
         c
     }
+}
+
+/// q, v and a of every coordinate at time t (clamped into [0, T]) on grid g.
+pub(crate) fn state_at_time(
+    g: &Grid,
+    z: &[f64],
+    t: f64,
+    q: &mut [f64],
+    v: &mut [f64],
+    a: &mut [f64],
+) {
+    let x = (t / g.h()).clamp(0.0, g.nt as f64);
+    let j = (x.floor() as usize).min(g.nt - 1);
+    let w = StateWeights::at(x - j as f64, g.h());
+    local_state(g, z, j, &w, q, v, a);
 }
 
 /// Index in z of local slot `s` (q^j, q̇^j, q^{j+1}, q̇^{j+1}) of coordinate m in interval j.
