@@ -83,3 +83,11 @@ pub fn parse_backends(text: &str) -> Result<Vec<Backend>, String> {
     }
     text.split(',').map(|s| s.trim().parse()).collect()
 }
+
+/// The Ipopt options our Ipopt backend sets for `options` (name, value), so
+/// that another tool's Ipopt can be run with the same settings (the bench's
+/// CasADi peer).
+#[cfg(feature = "ipopt")]
+pub fn ipopt_options(options: &nlp::Options) -> Result<Vec<(String, nlp::NativeValue)>, String> {
+    ipopt::native_options(options).map_err(|e| e.to_string())
+}

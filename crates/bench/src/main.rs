@@ -5,7 +5,9 @@
 //!
 //! `cargo run --release -p bench -- --backend ipopt|nlopt|sqp|all [--model NAME]...
 //! [--criterion cc|ct|qj|qa|qv|all] [--nt N | --grid 16,32,64] [--nk N] [--json FILE]
-//! [--report FILE.md] [--agree-tol OBJ[,STATES]]`
+//! [--report FILE.md] [--agree-tol OBJ[,STATES]] [--continuation] [--peer casadi [--install-peer]]`
+
+mod peer;
 
 use anyhow::{bail, Context, Result};
 use clap::Parser;
@@ -72,6 +74,18 @@ struct Args {
     /// linearly), and report the iterations at each level.
     #[arg(long, requires = "grid")]
     continuation: bool,
+    /// Race a peer on every Ipopt solve: `casadi` builds the same
+    /// transcription in CasADi and solves it with CasADi's Ipopt, cold, with
+    /// our Ipopt options (peer/casadi_tfe.py).
+    #[arg(long, value_parser = ["casadi"])]
+    peer: Option<String>,
+    /// Install the peer's Python packages first (pip: casadi==3.8.2, numpy).
+    #[arg(long, requires = "peer")]
+    install_peer: bool,
+    /// How the peer hands the NLP to Ipopt: mx (default), thread, expand or
+    /// jit (see peer/casadi_tfe.py).
+    #[arg(long, requires = "peer", default_value = "mx", value_parser = ["mx", "thread", "expand", "jit"])]
+    peer_form: String,
 }
 
 #[derive(Serialize)]
@@ -89,6 +103,10 @@ struct Output {
     refused: Vec<String>,
     /// Growth of the time per iteration with N_t, per case over `--grid`.
     scaling: Vec<Scaling>,
+    /// With `--peer`: each of our Ipopt solves raced against the peer's.
+    peer: Vec<peer::PeerRun>,
+    /// With `--peer`: the cases the peer could not take, with the reason.
+    peer_skipped: Vec<String>,
 }
 
 /// Time per iteration against N_t for one case over several grids, and the
@@ -335,7 +353,20 @@ fn run(args: Args) -> Result<()> {
         comparison: Vec::new(),
         refused: Vec::new(),
         scaling: Vec::new(),
+        peer: Vec::new(),
+        peer_skipped: Vec::new(),
     };
+    let race = match &args.peer {
+        Some(_) => Some(peer::Race::prepare(
+            args.install_peer,
+            &args.peer_form,
+            &backends,
+            &options,
+        )?),
+        None => None,
+    };
+    // With continuation, our build and solve times summed over the levels so far.
+    let mut cumulative: BTreeMap<(String, Option<String>, String, String), f64> = BTreeMap::new();
     let mut usable: Vec<Backend> = Vec::new();
     for b in &backends {
         let info = match b.availability() {
@@ -443,6 +474,24 @@ fn run(args: Args) -> Result<()> {
                             }
                         };
                         print_run(&s.run);
+                        if let (Some(race), Backend::Ipopt) = (&race, backend) {
+                            let sum = cumulative.entry(key.clone()).or_insert(0.0);
+                            *sum += s.run.build_s + s.run.wall_s;
+                            let so_far = args.continuation.then_some(*sum);
+                            match race.run(&s, so_far, &tol) {
+                                Ok(Some(r)) => {
+                                    peer::print_line(&r);
+                                    out.peer.push(r);
+                                }
+                                Ok(None) => {}
+                                Err(e) => {
+                                    let line =
+                                        format!("{} {name} N_t={}: {e:#}", model.name, s.run.nt);
+                                    println!("    peer: {line}");
+                                    out.peer_skipped.push(line);
+                                }
+                            }
+                        }
                         total += 1;
                         solved += usize::from(s.run.succeeded());
                         runs.push(s.run.clone());
@@ -475,6 +524,9 @@ fn run(args: Args) -> Result<()> {
     out.scaling = scaling(&out.runs);
     if !out.scaling.is_empty() {
         print_scaling(&out.runs, &out.scaling);
+    }
+    if !out.peer.is_empty() {
+        peer::print_race(&out.peer);
     }
     if usable.len() > 1 {
         out.comparison = compare_all(&out.runs, &tol);

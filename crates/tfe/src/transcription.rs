@@ -358,6 +358,22 @@ impl<D: Dynamics> Transcription<D> {
         Ok(())
     }
 
+    /// The general linear rows (multi-coordinate restrictions, zero end
+    /// accelerations), in row order after the equilibrium rows.
+    pub fn linear_rows(&self) -> &[LinearRow] {
+        &self.linear_rows
+    }
+
+    /// Number of nonlinear station constraints (point bands).
+    pub fn n_station_constraints(&self) -> usize {
+        self.station_constraints.len()
+    }
+
+    /// Number of nonlinear collocation constraints (reaction bounds).
+    pub fn n_collocation_constraints(&self) -> usize {
+        self.collocation_constraints.len()
+    }
+
     /// The current starting point.
     pub fn initial(&self) -> &[f64] {
         &self.initial

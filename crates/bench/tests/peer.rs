@@ -1,0 +1,105 @@
+//! The CasADi peer builds the transcription on its own, from the model's
+//! data, so agreeing with it checks our dynamics, costs and bounds against
+//! an independent implementation. This test races it on every model it
+//! takes, on a small grid, and checks the `peer` fields of `--json`.
+#![cfg(feature = "ipopt")]
+
+use std::collections::BTreeSet;
+
+#[test]
+fn casadi_peer_agrees_with_ipopt_on_every_model_it_takes() {
+    let path = std::env::temp_dir().join(format!("bench-peer-{}.json", std::process::id()));
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_bench"))
+        .args([
+            "--backend",
+            "ipopt",
+            "--nt",
+            "8",
+            "--nk",
+            "9",
+            "--no-variants",
+            "--peer",
+            "casadi",
+            "--json",
+        ])
+        .arg(&path)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{text}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(text.contains("race against CasADi"), "{text}");
+    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();
+    let _ = std::fs::remove_file(&path);
+    let races = v["peer"].as_array().unwrap();
+    let models: BTreeSet<&str> = races.iter().map(|r| r["model"].as_str().unwrap()).collect();
+    for m in [
+        "arm_horizontal_large",
+        "arm_horizontal_small",
+        "arm_sagittal",
+        "arm_sagittal_muscles",
+    ] {
+        assert!(models.contains(m), "{m} not raced: {models:?}");
+    }
+    // The gait's point bands are not transcribed by the peer: said, not hidden.
+    let skipped = v["peer_skipped"].as_array().unwrap();
+    assert!(
+        skipped
+            .iter()
+            .any(|s| s.as_str().unwrap().starts_with("gait_consistent")),
+        "{skipped:?}"
+    );
+    for r in races {
+        for key in [
+            "peer",
+            "version",
+            "form",
+            "status",
+            "iterations",
+            "build_s",
+            "solve_s",
+            "total_s",
+            "objective",
+            "n_vars",
+            "n_constraints",
+            "ours_build_s",
+            "ours_solve_s",
+            "ours_total_s",
+            "ratio_build",
+            "ratio_solve",
+            "ratio_total",
+            "objective_rel_diff",
+            "max_state_diff",
+            "agree",
+        ] {
+            assert!(r.get(key).is_some(), "missing {key} in {r}");
+        }
+        let model = r["model"].as_str().unwrap();
+        // The weightlifter has several local optima; from the same start the
+        // two Ipopt builds may reach different ones (a finding, reported).
+        if model == "weightlifting" {
+            continue;
+        }
+        let case = format!("{model} {}", r["criterion"]);
+        assert_eq!(r["agree"], true, "{case}: {r}");
+        assert!(
+            r["objective_rel_diff"].as_f64().unwrap() < 1e-6,
+            "{case}: {r}"
+        );
+        assert!(r["max_state_diff"].as_f64().unwrap() < 1e-4, "{case}: {r}");
+        let ours = v["runs"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|o| o["model"] == r["model"] && o["criterion"] == r["criterion"])
+            .unwrap();
+        assert_eq!(r["n_vars"], ours["n_vars"], "{case}");
+        assert_eq!(r["n_constraints"], ours["n_constraints"], "{case}");
+        if let Some(nnz) = r["jac_nnz"].as_u64() {
+            assert_eq!(nnz, ours["jac_nnz"].as_u64().unwrap(), "{case}");
+        }
+    }
+}
