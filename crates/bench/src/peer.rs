@@ -417,9 +417,9 @@ pub fn print_line(r: &PeerRun) {
 pub fn print_race(runs: &[PeerRun]) {
     println!("\nrace against CasADi + Ipopt (same transcription, same start, same Ipopt options; times in s; ratio = ours / CasADi)");
     println!(
-        "  {:<20} {:<13} {:<4} {:>6} | {:>5} {:>8} {:>8} {:>8} | {:>5} {:>8} {:>8} {:>8} | {:>7} {:>7} {:>7} {:>7} | {:>8} {}",
+        "  {:<20} {:<13} {:<4} {:>6} | {:>5} {:>8} {:>8} {:>8} | {:>5} {:>8} {:>8} {:>8} | {:>7} {:>7} {:>7} {:>7} | {:>8} agree",
         "model", "variant", "crit", "N_t", "iter", "build", "solve", "total", "iter", "build", "solve", "total",
-        "build", "solve", "total", "levels", "obj_diff", "agree"
+        "build", "solve", "total", "levels", "obj_diff"
     );
     println!(
         "  {:<20} {:<13} {:<4} {:>6} | {:^32} | {:^32} | {:^31} |",
