@@ -1,8 +1,16 @@
 # The two commands of the README. Both install the missing Debian packages first.
-.PHONY: deps bench test lint
+.PHONY: deps peer-deps bench race test lint
 
 deps:
 	@bash scripts/install-deps.sh
+
+# The bench's CasADi peer alone (pip: casadi==3.8.2, numpy); `make deps` includes it.
+peer-deps:
+	@bash crates/bench/peer/install.sh
+
+# The race against CasADi + Ipopt on the arm (issue targets: N_t = 32 and 512).
+race: deps
+	cargo run --release -p bench -- --backend ipopt --model arm_sagittal --model arm_horizontal_small --model arm_horizontal_large --criterion cc --no-variants --grid 32,512 --peer casadi
 
 # The standard suite with Ipopt: every model and criterion, the thesis' tables.
 bench: deps

@@ -12,13 +12,15 @@ for p in "${PACKAGES[@]}"; do
     fi
 done
 
+if [[ $(id -u) -eq 0 ]]; then
+    SUDO=()
+else
+    SUDO=(sudo)
+fi
+
 if ((${#missing[@]})); then
     echo "installing missing Debian packages: ${missing[*]}"
-    if [[ $(id -u) -eq 0 ]]; then
-        SUDO=()
-    elif command -v sudo >/dev/null; then
-        SUDO=(sudo)
-    else
+    if ((${#SUDO[@]})) && ! command -v sudo >/dev/null; then
         echo "error: not root and no sudo; install as root: apt-get install ${missing[*]}" >&2
         exit 1
     fi
@@ -31,3 +33,14 @@ if ! command -v cargo >/dev/null; then
     echo "error: cargo not found. optcon needs a Rust toolchain >= 1.85 (rustup's stable)." >&2
     exit 1
 fi
+
+# The bench's CasADi peer (`bench --peer casadi`, tested by the suite):
+# Python's casadi and numpy from PyPI. python3 and its pip come with
+# Debian's python3-pip where the machine has no Python of its own.
+if ! command -v python3 >/dev/null || ! python3 -m pip --version >/dev/null 2>&1; then
+    echo "installing Debian's python3-pip for the CasADi peer"
+    export DEBIAN_FRONTEND=noninteractive
+    "${SUDO[@]}" apt-get update -qq
+    "${SUDO[@]}" apt-get install -y -qq --no-install-recommends python3-pip
+fi
+bash "$(dirname "$0")/../crates/bench/peer/install.sh"

@@ -5,21 +5,37 @@ use crate::Error;
 use mechanics::ad::{jacobian, weighted_hessian};
 use mechanics::derivatives::{dynamics_pairs, JointReaction, PointPosition};
 use mechanics::file::{ProblemSpec, Station};
-use mechanics::{Actuation, Chain, ModelFile};
+use mechanics::{Actuation, Chain, ClosedForm, ModelFile};
 use nlp::EvalError;
 use tfe::{
     CollocationConstraint, Criterion, Kind, ProblemBuilder, Restriction, StationConstraint,
     Transcription,
 };
 
-/// A model's chain and actuators seen as [`tfe::Dynamics`]: inverse dynamics
-/// in `f64`, derivatives by dual numbers.
+/// A model's chain and actuators seen as [`tfe::Dynamics`]: the inverse
+/// dynamics and their exact derivatives in closed form
+/// ([`mechanics::ClosedForm`], checked against the recursion and the dual
+/// numbers in the mechanics tests; about ten times cheaper than the
+/// hyper-dual Hessian).
 #[derive(Debug, Clone)]
 pub struct ModelDynamics {
     /// The mechanics.
     pub chain: Chain,
     /// The actuators.
     pub actuation: Actuation,
+    form: ClosedForm,
+}
+
+impl ModelDynamics {
+    /// The dynamics of `chain` driven by `actuation`.
+    pub fn new(chain: Chain, actuation: Actuation) -> ModelDynamics {
+        let form = ClosedForm::new(&chain);
+        ModelDynamics {
+            chain,
+            actuation,
+            form,
+        }
+    }
 }
 
 fn finite(what: &str, values: &[f64], q: &[f64], v: &[f64]) -> Result<(), EvalError> {
@@ -44,11 +60,11 @@ impl tfe::Dynamics for ModelDynamics {
         a: &[f64],
         out: &mut [f64],
     ) -> Result<(), EvalError> {
-        self.chain.inverse_dynamics(q, v, a, out);
+        self.form.inverse_dynamics(q, v, a, out);
         finite("inverse dynamics", out, q, v)
     }
     fn jacobian(&self, q: &[f64], v: &[f64], a: &[f64], out: &mut [f64]) -> Result<(), EvalError> {
-        self.chain.inverse_dynamics_jacobian(q, v, a, out);
+        self.form.jacobian(q, v, a, out);
         finite("inverse-dynamics Jacobian", out, q, v)
     }
     fn hessian(
@@ -59,7 +75,7 @@ impl tfe::Dynamics for ModelDynamics {
         lambda: &[f64],
         out: &mut [f64],
     ) -> Result<(), EvalError> {
-        self.chain.inverse_dynamics_hessian(q, v, a, lambda, out);
+        self.form.hessian(q, v, a, lambda, out);
         finite("inverse-dynamics Hessian", out, q, v)
     }
 }
@@ -213,10 +229,7 @@ pub fn transcribe_weighted(
 ) -> Result<Transcription<ModelDynamics>, Error> {
     let nt = grid.nt.unwrap_or(spec.nt);
     let nk = grid.nk.unwrap_or(spec.nk);
-    let dynamics = ModelDynamics {
-        chain: model.chain.clone(),
-        actuation: model.actuation.clone(),
-    };
+    let dynamics = ModelDynamics::new(model.chain.clone(), model.actuation.clone());
     let mut b = ProblemBuilder::new(dynamics, spec.duration, nt, nk)?;
     for &(c, w) in weights {
         b.weight(c, w);

@@ -17,10 +17,12 @@
 pub mod actuation;
 pub mod ad;
 mod chain;
+pub mod closed_form;
 pub mod derivatives;
 pub mod expr;
 pub mod file;
 
 pub use actuation::Actuation;
 pub use chain::{Attachment, Chain, NamedPoint, PointForce, PointMass, Segment};
+pub use closed_form::ClosedForm;
 pub use file::{load, parse, ModelError, ModelFile};

@@ -211,3 +211,66 @@ fn base_reaction_balances_a_static_pose() {
     assert!((r[1] - (36.0 + 10.0)).abs() < 1e-12, "{}", r[1]);
     let _: f64 = r[0].re();
 }
+
+/// Every model file's chain, and the odd chain.
+fn all_chains() -> Vec<(String, Chain)> {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models");
+    let mut out: Vec<(String, Chain)> = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .map(|p| {
+            let m = mechanics::load(&p).expect("model loads");
+            (m.name, m.chain)
+        })
+        .collect();
+    out.sort_by(|a, b| a.0.cmp(&b.0));
+    assert!(out.len() >= 8, "{} model files", out.len());
+    out.push(("odd".into(), odd_chain()));
+    out
+}
+
+#[test]
+fn closed_form_matches_the_recursion_and_the_duals() {
+    let mut rng = Lcg(29);
+    for (name, chain) in all_chains() {
+        let form = mechanics::ClosedForm::new(&chain);
+        let n = chain.n_dof();
+        let nx = 3 * n;
+        for _ in 0..5 {
+            let (q, v, a) = (rng.vec(n, 3.0), rng.vec(n, 5.0), rng.vec(n, 40.0));
+            let lambda = rng.vec(n, 1.0);
+            let (mut id_ref, mut id) = (vec![0.0; n], vec![0.0; n]);
+            chain.inverse_dynamics(&q, &v, &a, &mut id_ref);
+            form.inverse_dynamics(&q, &v, &a, &mut id);
+            let scale = id_ref.iter().fold(1.0f64, |m, x| m.max(x.abs()));
+            for (r, (x, y)) in id.iter().zip(&id_ref).enumerate() {
+                assert!((x - y).abs() < 1e-12 * scale, "{name} ID[{r}]: {x} vs {y}");
+            }
+            let (mut jac_ref, mut jac) = (vec![0.0; n * nx], vec![0.0; n * nx]);
+            chain.inverse_dynamics_jacobian(&q, &v, &a, &mut jac_ref);
+            form.jacobian(&q, &v, &a, &mut jac);
+            let scale = jac_ref.iter().fold(1.0f64, |m, x| m.max(x.abs()));
+            for (k, (x, y)) in jac.iter().zip(&jac_ref).enumerate() {
+                assert!(
+                    (x - y).abs() < 1e-12 * scale,
+                    "{name} jac ({}, {}): {x} vs {y}",
+                    k / nx,
+                    k % nx
+                );
+            }
+            let (mut h_ref, mut h) = (vec![0.0; nx * nx], vec![0.0; nx * nx]);
+            chain.inverse_dynamics_hessian(&q, &v, &a, &lambda, &mut h_ref);
+            form.hessian(&q, &v, &a, &lambda, &mut h);
+            let scale = h_ref.iter().fold(1.0f64, |m, x| m.max(x.abs()));
+            for (k, (x, y)) in h.iter().zip(&h_ref).enumerate() {
+                assert!(
+                    (x - y).abs() < 1e-12 * scale,
+                    "{name} hess ({}, {}): {x} vs {y}",
+                    k / nx,
+                    k % nx
+                );
+            }
+        }
+    }
+}
