@@ -45,13 +45,6 @@ const FINDINGS: &[(&str, &str, &str, Finding, &str)] = &[
         "SLSQP stops at an infeasible point (violation 2.8e-4) on the thesis' inconsistent start",
     ),
     (
-        "high_jump",
-        "ct",
-        "nlopt",
-        Finding::Fails,
-        "SLSQP stops at an infeasible point (violation 5.5e-5); objective O(1e7)",
-    ),
-    (
         "weightlifting",
         "ct",
         "nlopt",
@@ -80,6 +73,13 @@ const FINDINGS: &[(&str, &str, &str, Finding, &str)] = &[
         "another local optimum (13.67 vs Ipopt's 1.28; SLSQP reaches the degenerate 0)",
     ),
     (
+        "high_jump",
+        "ct",
+        "nlopt",
+        Finding::OtherObjective,
+        "SLSQP stops feasible 29% above Ipopt's objective (2.223e7 vs 1.720e7 at N_t = 16); before the closed-form dynamics it stopped infeasible (violation 5.5e-5)",
+    ),
+    (
         "weightlifting",
         "cc",
         "sqp",
@@ -106,6 +106,10 @@ fn tight() -> nlp::Options {
     // its objective by about 1e-6 relative on the gait models (where the
     // multipliers are large): the reference must solve the same problem.
     o.set_native("ipopt", "bound_relax_factor", nlp::NativeValue::Num(0.0));
+    // The SQP's default KKT tolerance (1e-8, scaled) left the muscle arm's
+    // α_ct objective 1.6e-6 above the reference once the dynamics' round-off
+    // changed (closed-form derivatives); 1e-9 gives 2.284388e-2, as Ipopt.
+    o.set_native("sqp", "tol", nlp::NativeValue::Num(1e-9));
     o
 }
 
