@@ -70,8 +70,9 @@ def state_weights(xi, h):
     return out
 
 
-def finite(x):
-    return np.inf if x is None else float(x)
+def bound(x, missing):
+    """A bound from the problem file, where JSON's null stands for an infinite one."""
+    return missing if x is None else float(x)
 
 
 def inverse_dynamics(chain, nd):
@@ -174,8 +175,8 @@ def build(p):
                 vals.append(coef)
         A = ca.DM(ca.Sparsity.triplet(len(rows), n, ri, ci), vals)
         g.append(ca.mtimes(A, z))
-        lbg.append(np.array([-np.inf if r["lower"] is None else r["lower"] for r in rows]))
-        ubg.append(np.array([finite(r["upper"]) for r in rows]))
+        lbg.append(np.array([bound(r["lower"], -np.inf) for r in rows]))
+        ubg.append(np.array([bound(r["upper"], np.inf) for r in rows]))
 
     # The five costs, exactly (thesis Eqs. 2.21-2.27).
     f = 0
@@ -207,8 +208,8 @@ def build(p):
     opts["ipopt"]["sb"] = "yes"
     solver = ca.nlpsol("peer", "ipopt", nlp, opts)
     bounds = {
-        "lbx": np.array([-np.inf if x is None else x for x in p["x_lower"]]),
-        "ubx": np.array([finite(x) for x in p["x_upper"]]),
+        "lbx": np.array([bound(x, -np.inf) for x in p["x_lower"]]),
+        "ubx": np.array([bound(x, np.inf) for x in p["x_upper"]]),
         "lbg": np.concatenate(lbg),
         "ubg": np.concatenate(ubg),
     }

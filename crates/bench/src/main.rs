@@ -133,6 +133,9 @@ struct Scaling {
     continuation: bool,
 }
 
+/// One case across grids: model, variant, criterion, backend.
+type CaseKey = (String, Option<String>, String, String);
+
 /// The least-squares slope of log y on log x.
 fn log_slope(points: &[(f64, f64)]) -> f64 {
     let (xs, ys): (Vec<f64>, Vec<f64>) = points.iter().map(|(x, y)| (x.ln(), y.ln())).unzip();
@@ -145,7 +148,7 @@ fn log_slope(points: &[(f64, f64)]) -> f64 {
 
 /// The cases solved on two or more grids (converged runs only).
 fn scaling(runs: &[Run]) -> Vec<Scaling> {
-    let mut groups: BTreeMap<(String, Option<String>, String, String), Vec<&Run>> = BTreeMap::new();
+    let mut groups: BTreeMap<CaseKey, Vec<&Run>> = BTreeMap::new();
     for r in runs.iter().filter(|r| r.succeeded() && r.iterations > 0) {
         let key = (
             r.model.clone(),
@@ -366,7 +369,7 @@ fn run(args: Args) -> Result<()> {
         None => None,
     };
     // With continuation, our build and solve times summed over the levels so far.
-    let mut cumulative: BTreeMap<(String, Option<String>, String, String), f64> = BTreeMap::new();
+    let mut cumulative: BTreeMap<CaseKey, f64> = BTreeMap::new();
     let mut usable: Vec<Backend> = Vec::new();
     for b in &backends {
         let info = match b.availability() {
@@ -412,8 +415,7 @@ fn run(args: Args) -> Result<()> {
         .collect::<Result<Vec<_>, _>>()?;
     let (mut solved, mut total) = (0, 0);
     // The last solution of each case on a coarser grid (--continuation).
-    let mut previous: BTreeMap<(String, Option<String>, String, String), optcon::Solved> =
-        BTreeMap::new();
+    let mut previous: BTreeMap<CaseKey, optcon::Solved> = BTreeMap::new();
     let mut grids = grids;
     if args.continuation {
         grids.sort_by_key(|g| g.nt);
@@ -479,11 +481,10 @@ fn run(args: Args) -> Result<()> {
                             *sum += s.run.build_s + s.run.wall_s;
                             let so_far = args.continuation.then_some(*sum);
                             match race.run(&s, so_far, &tol) {
-                                Ok(Some(r)) => {
+                                Ok(r) => {
                                     peer::print_line(&r);
                                     out.peer.push(r);
                                 }
-                                Ok(None) => {}
                                 Err(e) => {
                                     let line =
                                         format!("{} {name} N_t={}: {e:#}", model.name, s.run.nt);
@@ -494,11 +495,12 @@ fn run(args: Args) -> Result<()> {
                         }
                         total += 1;
                         solved += usize::from(s.run.succeeded());
-                        runs.push(s.run.clone());
                         if args.continuation && s.run.succeeded() {
+                            runs.push(s.run.clone());
                             previous.insert(key, s);
                         } else {
                             previous.remove(&key);
+                            runs.push(s.run);
                         }
                     }
                     if variant.is_none() && runs.len() > 1 {

@@ -66,9 +66,12 @@ pub fn install() -> Result<()> {
 }
 
 /// The problem as the script reads it, or why the peer cannot transcribe it.
+/// The start is `p.initial()`: the interpolated guess, which
+/// [`optcon::solve_case_from`] restores after a warm start.
 pub fn problem_file(
     p: &Transcription<ModelDynamics>,
     ipopt_options: &[(String, nlp::NativeValue)],
+    form: &str,
 ) -> Result<serde_json::Value> {
     if p.n_station_constraints() > 0 || p.n_collocation_constraints() > 0 {
         bail!("the peer does not transcribe point bands or reaction bounds");
@@ -134,19 +137,19 @@ pub fn problem_file(
         "x_lower": lower,
         "x_upper": upper,
         "linear_rows": rows,
-        "initial": p.interpolated_guess(),
+        "initial": p.initial(),
         "ipopt_options": options,
+        "form": form,
         "return_solution": true,
     }))
 }
 
-/// What the script reports.
-#[derive(Debug, Deserialize)]
-pub struct Reply {
-    format: u32,
-    /// CasADi's version.
-    pub casadi: String,
-    /// The form the NLP was handed to Ipopt in.
+/// The peer's solve as the script reports it, and as `--json` repeats it
+/// in each [`PeerRun`].
+#[derive(Debug, Serialize, Deserialize)]
+pub struct PeerSolve {
+    /// The form the NLP was handed to Ipopt in (`mx`, `thread`, `expand`,
+    /// `jit`; see the script).
     pub form: String,
     /// Ipopt's return status through CasADi.
     pub status: String,
@@ -170,6 +173,17 @@ pub struct Reply {
     pub hess_nnz: Option<usize>,
     /// Peak resident memory of the peer's process (MiB).
     pub peak_rss_mib: f64,
+}
+
+/// What the script replies.
+#[derive(Debug, Deserialize)]
+pub struct Reply {
+    format: u32,
+    /// CasADi's version.
+    pub casadi: String,
+    /// The solve.
+    #[serde(flatten)]
+    pub solve: PeerSolve,
     /// The solution, in optcon's layout.
     pub z: Option<Vec<f64>>,
 }
@@ -211,8 +225,6 @@ pub struct PeerRun {
     pub peer: String,
     /// The peer's version.
     pub version: String,
-    /// The peer's form (`mx`, `thread`, `expand`, `jit`; see the script).
-    pub form: String,
     /// Model name.
     pub model: String,
     /// Variant name, absent for the base problem.
@@ -223,30 +235,11 @@ pub struct PeerRun {
     pub nt: usize,
     /// N_k.
     pub nk: usize,
-    /// The peer's status (Ipopt's, through CasADi).
-    pub status: String,
-    /// Whether the peer converged.
-    pub success: bool,
-    /// The peer's iterations.
-    pub iterations: i64,
-    /// The peer's build time (s).
-    pub build_s: f64,
-    /// The peer's solve time (s).
-    pub solve_s: f64,
-    /// The peer's total (s).
+    /// The peer's solve (its fields appear at this level in `--json`).
+    #[serde(flatten)]
+    pub solve: PeerSolve,
+    /// The peer's build and solve time (s).
     pub total_s: f64,
-    /// The peer's objective.
-    pub objective: f64,
-    /// The peer's unknowns.
-    pub n_vars: usize,
-    /// The peer's constraint rows.
-    pub n_constraints: usize,
-    /// The peer's Jacobian non-zeros.
-    pub jac_nnz: Option<usize>,
-    /// The peer's Hessian non-zeros (one triangle).
-    pub hess_nnz: Option<usize>,
-    /// The peer process' peak resident memory (MiB).
-    pub peak_rss_mib: f64,
     /// Our iterations.
     pub ours_iterations: usize,
     /// Our build time (s).
@@ -316,17 +309,16 @@ impl Race {
     }
 
     /// Races the peer on the problem of our solve `s`: the peer starts cold
-    /// from the same interpolated guess. `cumulative` is our time over all
-    /// continuation levels so far. `Ok(None)`: the peer does not take this
-    /// problem (printed and skipped by the caller as an error otherwise).
+    /// from the problem's interpolated guess, our cold start. `cumulative` is
+    /// our time over all continuation levels so far. An error: the peer
+    /// does not take this problem, or failed.
     pub fn run(
         &self,
         s: &optcon::Solved,
         cumulative: Option<f64>,
         tol: &optcon::compare::Tolerances,
-    ) -> Result<Option<PeerRun>> {
-        let mut file = problem_file(&s.problem, &self.ipopt_options)?;
-        file["form"] = serde_json::Value::from(self.form.as_str());
+    ) -> Result<PeerRun> {
+        let file = problem_file(&s.problem, &self.ipopt_options, &self.form)?;
         let reply = solve(&file, &self.dir)?;
         let r = &s.run;
         let nq = r.Q.len();
@@ -336,44 +328,34 @@ impl Race {
                 .map(|(a, b)| (a - b).abs())
                 .fold(0.0, f64::max)
         });
+        let peer = reply.solve;
         let objective_rel_diff =
-            (r.objective - reply.objective).abs() / r.objective.abs().max(1e-12);
+            (r.objective - peer.objective).abs() / r.objective.abs().max(1e-12);
         let ours_total = r.build_s + r.wall_s;
-        let total = reply.build_s + reply.solve_s;
-        Ok(Some(PeerRun {
+        let total = peer.build_s + peer.solve_s;
+        Ok(PeerRun {
             peer: "casadi".into(),
-            version: reply.casadi.clone(),
-            form: reply.form.clone(),
+            version: reply.casadi,
             model: r.model.clone(),
             variant: r.variant.clone(),
             criterion: r.criterion.clone(),
             nt: r.nt,
             nk: r.nk,
-            agree: reply.success && r.succeeded() && objective_rel_diff <= tol.objective,
-            status: reply.status,
-            success: reply.success,
-            iterations: reply.iterations,
-            build_s: reply.build_s,
-            solve_s: reply.solve_s,
+            agree: peer.success && r.succeeded() && objective_rel_diff <= tol.objective,
+            ratio_build: r.build_s / peer.build_s,
+            ratio_solve: r.wall_s / peer.solve_s,
             total_s: total,
-            objective: reply.objective,
-            n_vars: reply.n_vars,
-            n_constraints: reply.n_constraints,
-            jac_nnz: reply.jac_nnz,
-            hess_nnz: reply.hess_nnz,
-            peak_rss_mib: reply.peak_rss_mib,
+            solve: peer,
             ours_iterations: r.iterations,
             ours_build_s: r.build_s,
             ours_solve_s: r.wall_s,
             ours_total_s: ours_total,
             ours_cumulative_s: cumulative,
-            ratio_build: r.build_s / reply.build_s,
-            ratio_solve: r.wall_s / reply.solve_s,
             ratio_total: ours_total / total,
             ratio_cumulative: cumulative.map(|c| c / total),
             objective_rel_diff,
             max_state_diff,
-        }))
+        })
     }
 }
 
@@ -399,11 +381,11 @@ fn ipopt_options(_: &nlp::Options) -> Result<Vec<(String, nlp::NativeValue)>> {
 pub fn print_line(r: &PeerRun) {
     println!(
         "    peer casadi: {} in {} iterations, build {:.3} s + solve {:.3} s; objective {:.8e} (rel. diff {:.1e}{}); ours/casadi: build {:.3}, solve {:.3}, total {:.3}{}",
-        r.status,
-        r.iterations,
-        r.build_s,
-        r.solve_s,
-        r.objective,
+        r.solve.status,
+        r.solve.iterations,
+        r.solve.build_s,
+        r.solve.solve_s,
+        r.solve.objective,
         r.objective_rel_diff,
         r.max_state_diff.map_or(String::new(), |d| format!(", states {d:.1e}")),
         r.ratio_build,
@@ -436,9 +418,9 @@ pub fn print_race(runs: &[PeerRun]) {
             r.ours_build_s,
             r.ours_solve_s,
             r.ours_total_s,
-            r.iterations,
-            r.build_s,
-            r.solve_s,
+            r.solve.iterations,
+            r.solve.build_s,
+            r.solve.solve_s,
             r.total_s,
             r.ratio_build,
             r.ratio_solve,

@@ -216,12 +216,7 @@ impl ClosedForm {
         let (ns, nd) = (self.ns, self.nd);
         let (th, w, al) = (self.map(q, true), self.map(v, false), self.map(a, false));
         // μ = A λ weighs T_k.
-        let mu: Small<8> = (0..ns)
-            .map(|k| {
-                let row = &self.angle_map[k * nd..(k + 1) * nd];
-                row.iter().zip(lambda).map(|(a, l)| a * l).sum()
-            })
-            .collect();
+        let mu = self.map(lambda, false);
         let m = 3 * ns;
         let mut h: Small<1024> = SmallVec::from_elem(0.0, m * m);
         let mut add = |r: usize, c: usize, x: f64| {
