@@ -230,6 +230,20 @@ fn all_chains() -> Vec<(String, Chain)> {
     out
 }
 
+/// `got` equals `want` to 1e-12 of `want`'s largest entry (at least 1);
+/// entries are reported as (row, column) of a matrix with `cols` columns.
+fn assert_matches(what: &str, got: &[f64], want: &[f64], cols: usize) {
+    let scale = want.iter().fold(1.0f64, |m, x| m.max(x.abs()));
+    for (k, (x, y)) in got.iter().zip(want).enumerate() {
+        assert!(
+            (x - y).abs() < 1e-12 * scale,
+            "{what} ({}, {}): {x} vs {y}",
+            k / cols,
+            k % cols
+        );
+    }
+}
+
 #[test]
 fn closed_form_matches_the_recursion_and_the_duals() {
     let mut rng = Lcg(29);
@@ -243,34 +257,15 @@ fn closed_form_matches_the_recursion_and_the_duals() {
             let (mut id_ref, mut id) = (vec![0.0; n], vec![0.0; n]);
             chain.inverse_dynamics(&q, &v, &a, &mut id_ref);
             form.inverse_dynamics(&q, &v, &a, &mut id);
-            let scale = id_ref.iter().fold(1.0f64, |m, x| m.max(x.abs()));
-            for (r, (x, y)) in id.iter().zip(&id_ref).enumerate() {
-                assert!((x - y).abs() < 1e-12 * scale, "{name} ID[{r}]: {x} vs {y}");
-            }
+            assert_matches(&format!("{name} ID"), &id, &id_ref, 1);
             let (mut jac_ref, mut jac) = (vec![0.0; n * nx], vec![0.0; n * nx]);
             chain.inverse_dynamics_jacobian(&q, &v, &a, &mut jac_ref);
             form.jacobian(&q, &v, &a, &mut jac);
-            let scale = jac_ref.iter().fold(1.0f64, |m, x| m.max(x.abs()));
-            for (k, (x, y)) in jac.iter().zip(&jac_ref).enumerate() {
-                assert!(
-                    (x - y).abs() < 1e-12 * scale,
-                    "{name} jac ({}, {}): {x} vs {y}",
-                    k / nx,
-                    k % nx
-                );
-            }
+            assert_matches(&format!("{name} jac"), &jac, &jac_ref, nx);
             let (mut h_ref, mut h) = (vec![0.0; nx * nx], vec![0.0; nx * nx]);
             chain.inverse_dynamics_hessian(&q, &v, &a, &lambda, &mut h_ref);
             form.hessian(&q, &v, &a, &lambda, &mut h);
-            let scale = h_ref.iter().fold(1.0f64, |m, x| m.max(x.abs()));
-            for (k, (x, y)) in h.iter().zip(&h_ref).enumerate() {
-                assert!(
-                    (x - y).abs() < 1e-12 * scale,
-                    "{name} hess ({}, {}): {x} vs {y}",
-                    k / nx,
-                    k % nx
-                );
-            }
+            assert_matches(&format!("{name} hess"), &h, &h_ref, nx);
         }
     }
 }
