@@ -128,6 +128,21 @@ impl ClosedForm {
             .collect()
     }
 
+    /// `(sin Δ_ki, cos Δ_ki)` at `k·ns + i`, one evaluation per unordered
+    /// pair (`Δ_ik = −Δ_ki`).
+    fn pair_trig(&self, th: &[f64]) -> SmallVec<[(f64, f64); 64]> {
+        let ns = self.ns;
+        let mut out: SmallVec<[(f64, f64); 64]> = SmallVec::from_elem((0.0, 1.0), ns * ns);
+        for k in 0..ns {
+            for i in k + 1..ns {
+                let (sn, cs) = (th[i] - th[k]).sin_cos();
+                out[k * ns + i] = (sn, cs);
+                out[i * ns + k] = (-sn, cs);
+            }
+        }
+        out
+    }
+
     /// `out = Aᵀ t`.
     fn map_back(&self, t: &[f64], out: &mut [f64]) {
         out[..self.nd].fill(0.0);
@@ -143,6 +158,7 @@ impl ClosedForm {
     pub fn inverse_dynamics(&self, q: &[f64], v: &[f64], a: &[f64], out: &mut [f64]) {
         let ns = self.ns;
         let (th, w, al) = (self.map(q, true), self.map(v, false), self.map(a, false));
+        let trig = self.pair_trig(&th);
         let mut t: Small<8> = SmallVec::from_elem(0.0, ns);
         for k in 0..ns {
             let mut s = self.gc[k] * th[k].cos() + self.gs[k] * th[k].sin();
@@ -152,7 +168,7 @@ impl ClosedForm {
                     s += pk * al[i];
                     continue;
                 }
-                let (sn, cs) = (th[i] - th[k]).sin_cos();
+                let (sn, cs) = trig[k * ns + i];
                 s += al[i] * (pk * cs - qk * sn) - w[i] * w[i] * (qk * cs + pk * sn);
             }
             t[k] = s;
@@ -164,6 +180,7 @@ impl ClosedForm {
     pub fn jacobian(&self, q: &[f64], v: &[f64], a: &[f64], out: &mut [f64]) {
         let (ns, nd) = (self.ns, self.nd);
         let (th, w, al) = (self.map(q, true), self.map(v, false), self.map(a, false));
+        let trig = self.pair_trig(&th);
         // dT/dy, y = (θ, ω, α): ns × 3ns, row-major.
         let m = 3 * ns;
         let mut d: Small<256> = SmallVec::from_elem(0.0, ns * m);
@@ -177,7 +194,7 @@ impl ClosedForm {
                     row[2 * ns + i] += pk;
                     continue;
                 }
-                let (sn, cs) = (th[i] - th[k]).sin_cos();
+                let (sn, cs) = trig[k * ns + i];
                 let (e, f) = (pk * cs - qk * sn, qk * cs + pk * sn);
                 let dt = -al[i] * f - w[i] * w[i] * e;
                 row[i] += dt;
@@ -215,6 +232,7 @@ impl ClosedForm {
     pub fn hessian(&self, q: &[f64], v: &[f64], a: &[f64], lambda: &[f64], out: &mut [f64]) {
         let (ns, nd) = (self.ns, self.nd);
         let (th, w, al) = (self.map(q, true), self.map(v, false), self.map(a, false));
+        let trig = self.pair_trig(&th);
         // μ = A λ weighs T_k.
         let mu = self.map(lambda, false);
         let m = 3 * ns;
@@ -236,7 +254,7 @@ impl ClosedForm {
                 if pk == 0.0 && qk == 0.0 {
                     continue;
                 }
-                let (sn, cs) = (th[i] - th[k]).sin_cos();
+                let (sn, cs) = trig[k * ns + i];
                 let (e, f) = (pk * cs - qk * sn, qk * cs + pk * sn);
                 let t = al[i] * e - w[i] * w[i] * f;
                 let (ti, tk, wi, ai) = (i, k, ns + i, 2 * ns + i);
