@@ -3,7 +3,8 @@
 # Used by `make bench`, `make test` and CI. Works as root or through sudo.
 set -euo pipefail
 
-PACKAGES=(build-essential pkg-config libclang-dev coinor-libipopt-dev libnlopt-dev libsuitesparse-dev)
+# chromium and a font: the headless-browser test of the HTML reports.
+PACKAGES=(build-essential pkg-config libclang-dev coinor-libipopt-dev libnlopt-dev libsuitesparse-dev chromium fonts-dejavu-core)
 
 missing=()
 for p in "${PACKAGES[@]}"; do

@@ -24,7 +24,7 @@
 //!     grid: GridOverride::default(),
 //!     starts: 1,
 //!     options: nlp::Options::default(),
-//!     progress: false,
+//!     progress: optcon::progress::Progress::Line,
 //!     force: false,
 //! };
 //! let solved = solve_case(&case).unwrap();
@@ -38,6 +38,8 @@ pub mod derived;
 pub mod export;
 pub mod memory;
 pub mod model;
+pub mod progress;
+pub mod report;
 pub mod run;
 pub mod sweep;
 pub mod tables;

@@ -1,13 +1,15 @@
 //! The optcon command line.
 //!
 //! - `optcon solve models/arm_sagittal.toml --criterion cc --backend ipopt --out DIR`
-//!   writes `solution.json`, `states.csv` and `controls.csv` into DIR.
+//!   writes `solution.json`, `states.csv`, `controls.csv`, `motion.mot`,
+//!   `states.sto`, `points.csv` and `report.html` (plots and the animated movement) into DIR.
 //! - `optcon check FILE...` validates model files (and poses their problems) without solving.
 
 use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
 use nlp::{NativeValue, Nlp, Options};
 use optcon::export::{trajectory, write_solution, SolutionFile};
+use optcon::progress::Progress;
 use optcon::{solve_case, Backend, Case, GridOverride};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -66,6 +68,10 @@ enum Command {
         /// Print every iteration.
         #[arg(short, long)]
         verbose: bool,
+        /// Show no progress on standard error (by default a line redrawn in
+        /// place on a terminal, once the solve takes more than a second).
+        #[arg(long, conflicts_with = "verbose")]
+        quiet: bool,
     },
     /// Solve one model over a grid of parameters, one process and one result folder per case.
     Sweep {
@@ -92,6 +98,10 @@ enum Command {
         /// Output folder; each case writes DIR/<case>/ and finished cases are skipped on a rerun.
         #[arg(long)]
         out: PathBuf,
+        /// Show no progress (a bar on a terminal, else a line per case);
+        /// failures are still reported.
+        #[arg(long)]
+        quiet: bool,
     },
     /// Solve one model with several backends and compare the solutions.
     Compare {
@@ -115,12 +125,16 @@ enum Command {
         /// Solve beyond a backend's size limit.
         #[arg(long)]
         force: bool,
-        /// Write the report as Markdown.
+        /// Write the report: FILE.md as Markdown, any other path as a folder
+        /// with comparison.html (criteria and backends overlaid) and comparison.md.
         #[arg(long)]
         report: Option<PathBuf>,
         /// Write runs and comparison as JSON.
         #[arg(long)]
         json: Option<PathBuf>,
+        /// Show no progress of the solves on standard error.
+        #[arg(long)]
+        quiet: bool,
     },
     /// Validate model files without solving.
     Check {
@@ -152,6 +166,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
             force,
             report,
             json,
+            quiet,
         } => compare(
             &model,
             &backends,
@@ -161,6 +176,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
             force,
             report,
             json,
+            quiet,
         ),
         Command::Sweep {
             model,
@@ -171,7 +187,10 @@ fn run(cli: Cli) -> Result<ExitCode> {
             nk,
             jobs,
             out,
-        } => sweep(&model, &settings, &criterion, &backend, nt, nk, jobs, &out),
+            quiet,
+        } => sweep(
+            &model, &settings, &criterion, &backend, nt, nk, jobs, &out, quiet,
+        ),
         Command::Solve {
             model,
             criterion,
@@ -186,6 +205,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
             native,
             out,
             verbose,
+            quiet,
         } => {
             let backend: Backend = backend.parse().map_err(anyhow::Error::msg)?;
             let criterion: Criterion = criterion.parse().map_err(anyhow::Error::msg)?;
@@ -247,7 +267,13 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 grid: GridOverride { nt, nk },
                 starts,
                 options,
-                progress: verbose,
+                progress: if verbose {
+                    Progress::Iterations
+                } else if quiet {
+                    Progress::Quiet
+                } else {
+                    Progress::Line
+                },
                 force: false,
             };
             let solved = solve_case(&case)?;
@@ -277,7 +303,10 @@ fn run(cli: Cli) -> Result<ExitCode> {
             for w in &r.warnings {
                 println!("  warning: {w}");
             }
-            for p in write_solution(&out, &sf)? {
+            let mut written = write_solution(&out, &sf)?;
+            let page = optcon::report::solve_page(&file, &solved, &sf.versions);
+            written.push(optcon::report::write_page(&out, "report.html", &page)?);
+            for p in written {
                 println!("wrote {}", p.display());
             }
             Ok(if r.succeeded() {
@@ -346,6 +375,7 @@ fn sweep(
     nk: Option<usize>,
     jobs: Option<usize>,
     out: &std::path::Path,
+    quiet: bool,
 ) -> Result<ExitCode> {
     use optcon::sweep::{cases, parse_setting, Parameter};
     use std::time::Instant;
@@ -368,12 +398,24 @@ fn sweep(
     let mut pending: Vec<usize> = Vec::new();
     for (k, c) in all.iter().enumerate() {
         if out.join(c.label()).join("solution.json").exists() {
-            eprintln!("[{}/{}] {c}: already solved, skipped", k + 1, all.len());
+            if !quiet {
+                eprintln!("[{}/{}] {c}: already solved, skipped", k + 1, all.len());
+            }
         } else {
             pending.push(k);
         }
     }
     let total = pending.len();
+    // On a terminal a bar redrawn in place, else a line per finished case.
+    let bar = if quiet {
+        optcon::progress::Bar::hidden(total)
+    } else {
+        optcon::progress::Bar::new(total)
+    };
+    let lines = !quiet && !bar.draws();
+    if total > 0 {
+        bar.status(&format!("running {} at a time", jobs.min(total)));
+    }
     let mut running: Vec<(usize, std::process::Child)> = Vec::new();
     let mut done = 0;
     let mut failed = 0;
@@ -406,6 +448,7 @@ fn sweep(
             break;
         }
         std::thread::sleep(std::time::Duration::from_millis(20));
+        bar.redraw();
         let mut i = 0;
         while i < running.len() {
             if let Some(status) = running[i].1.try_wait()? {
@@ -413,7 +456,8 @@ fn sweep(
                 let output = child.wait_with_output()?;
                 done += 1;
                 let elapsed = started.elapsed().as_secs_f64();
-                let eta = elapsed / done as f64 * (total - done) as f64;
+                let eta = optcon::progress::time_left(done, total, elapsed, elapsed).unwrap_or(0.0);
+                let failure = !matches!(status.code(), Some(0 | 1));
                 let note = match status.code() {
                     Some(0) => "solved".to_string(),
                     Some(1) => "not converged".to_string(),
@@ -422,16 +466,25 @@ fn sweep(
                         format!("failed: {}", String::from_utf8_lossy(&output.stderr).trim())
                     }
                 };
-                eprintln!(
+                let line = format!(
                     "[{done}/{total}] {}: {note} ({elapsed:.1} s, about {eta:.1} s left)",
                     all[k]
                 );
+                if lines {
+                    eprintln!("{line}");
+                } else if failure {
+                    // A failure is reported even when progress is not.
+                    bar.clear();
+                    eprintln!("{line}");
+                }
+                bar.finished(&format!("{}: {note}", all[k]));
             } else {
                 i += 1;
             }
         }
     }
 
+    bar.clear();
     // The study's table, read back from every case's result file.
     let varies_nk = all
         .iter()
@@ -441,6 +494,7 @@ fn sweep(
         "case", "T", "nt", "nk", "status", "iter", "objective", "Pi_cc", "||c||_T"
     );
     let mut summary = Vec::new();
+    let mut study = Vec::new();
     for c in &all {
         let file = out.join(c.label()).join("solution.json");
         let Ok(bytes) = std::fs::read(&file) else {
@@ -510,12 +564,19 @@ fn sweep(
             }
         }
         summary.push(serde_json::json!({"case": c.label(), "run": r}));
+        study.push(optcon::report::SweepCase::from_json(&c.label(), &v));
     }
+    let name = path
+        .file_stem()
+        .map_or_else(|| model.to_string(), |s| s.to_string_lossy().into_owned());
+    let page = optcon::report::sweep_page(&name, &study);
+    let html = optcon::report::write_page(out, "sweep.html", &page)?;
     let bytes = serde_json::to_vec_pretty(
         &serde_json::json!({ "model": path.display().to_string(), "cases": summary }),
     )?;
     optcon::export::write_atomic(&out.join("sweep.json"), &bytes)?;
     println!("wrote {}", out.join("sweep.json").display());
+    println!("wrote {}", html.display());
     Ok(if failed > 0 {
         ExitCode::from(1)
     } else {
@@ -534,8 +595,9 @@ fn compare(
     force: bool,
     report: Option<PathBuf>,
     json: Option<PathBuf>,
+    quiet: bool,
 ) -> Result<ExitCode> {
-    use optcon::compare::{compare_all, markdown_report, text_report, Tolerances};
+    use optcon::compare::{compare_all, text_report, Tolerances};
     let tol = Tolerances::parse(agree_tol).map_err(anyhow::Error::msg)?;
     let backends = optcon::parse_backends(backends).map_err(anyhow::Error::msg)?;
     let path = optcon::resolve_model(model);
@@ -571,7 +633,11 @@ fn compare(
                 grid,
                 starts: 1,
                 options: options.clone(),
-                progress: false,
+                progress: if quiet {
+                    Progress::Quiet
+                } else {
+                    Progress::Line
+                },
                 force,
             };
             match solve_case(&case) {
@@ -587,8 +653,9 @@ fn compare(
     let comparisons = compare_all(&runs, &tol);
     println!("\n{}", text_report(&comparisons, &tol));
     if let Some(p) = &report {
-        optcon::export::write_atomic(p, markdown_report(&comparisons, &tol).as_bytes())?;
-        println!("wrote {}", p.display());
+        for f in optcon::report::write_comparison(p, &[&file], &runs, &comparisons, &tol)? {
+            println!("wrote {}", f.display());
+        }
     }
     if let Some(p) = &json {
         let bytes = serde_json::to_vec_pretty(

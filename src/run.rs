@@ -29,8 +29,8 @@ pub struct Case<'a> {
     pub starts: usize,
     /// Solver settings.
     pub options: Options,
-    /// Print every iteration on standard error.
-    pub progress: bool,
+    /// What the solve shows on standard error.
+    pub progress: crate::progress::Progress,
     /// Solve even beyond the backend's size limit.
     pub force: bool,
 }
@@ -255,6 +255,7 @@ pub fn solve_case_from(case: &Case, start: Option<&Solved>) -> Result<Solved, Er
     let (mut wall, mut callbacks) = (0.0, 0.0);
     let mut linear: Option<f64> = None;
     let mut optima: Vec<f64> = Vec::new();
+    let solving = Instant::now();
     for k in 0..starts {
         let z0 = if let Some(z) = &warm {
             z.clone()
@@ -264,26 +265,14 @@ pub fn solve_case_from(case: &Case, start: Option<&Solved>) -> Result<Solved, Er
             perturbed_start(&problem, k)
         };
         problem.set_initial_point(&z0)?;
-        let s = if case.progress {
-            let mut print = |it: &nlp::IterInfo| {
-                if it.iteration % 20 == 0 {
-                    eprintln!(
-                        "{:>5} {:>14} {:>10} {:>10} {:>10}",
-                        "iter", "objective", "inf_pr", "inf_du", "step"
-                    );
-                }
-                eprintln!(
-                    "{:>5} {:>14.7e} {:>10.2e} {:>10.2e} {:>10.2e}{}",
-                    it.iteration,
-                    it.objective,
-                    it.infeasibility,
-                    it.dual_infeasibility,
-                    it.step,
-                    if it.restoration { " r" } else { "" }
-                );
-                std::ops::ControlFlow::Continue(())
+        let s = if crate::progress::SolveDisplay::shows_anything(case.progress) {
+            let prefix = if starts > 1 {
+                format!("start {}/{starts}, ", k + 1)
+            } else {
+                String::new()
             };
-            solver.solve_observed(&problem, &case.options, &mut print)?
+            let mut display = crate::progress::SolveDisplay::new(case.progress, solving, prefix);
+            solver.solve_observed(&problem, &case.options, &mut display)?
         } else {
             solver.solve(&problem, &case.options)?
         };

@@ -24,7 +24,7 @@ fn solve(backend: optcon::Backend, criterion: Criterion, variant: Option<&str>) 
         grid: GridOverride::default(),
         starts: 1,
         options: options(),
-        progress: false,
+        progress: optcon::progress::Progress::Quiet,
         force: false,
     };
     solve_case(&case).unwrap()
@@ -125,7 +125,7 @@ fn without_the_torque_bounds_the_zero_acceleration_variant_solves() {
             grid: GridOverride::default(),
             starts: 1,
             options: options(),
-            progress: false,
+            progress: optcon::progress::Progress::Quiet,
             force: false,
         };
         let s = solve_case(&case).unwrap();
@@ -151,7 +151,7 @@ fn a_multistart_keeps_the_best_and_counts_optima() {
             grid: GridOverride::default(),
             starts: 3,
             options: options(),
-            progress: false,
+            progress: optcon::progress::Progress::Quiet,
             force: false,
         };
         let s = solve_case(&case).unwrap();

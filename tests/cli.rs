@@ -161,3 +161,82 @@ fn a_sweep_writes_one_folder_per_case_and_a_rerun_skips_them() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// `optcon solve` on the sagittal arm at a small grid with the pure-Rust
+/// SQP, with the extra flags; the output folder is removed.
+fn solve_small(tag: &str, flags: &[&str]) -> std::process::Output {
+    let dir = std::env::temp_dir().join(format!("optcon-{tag}-{}", std::process::id()));
+    let out = optcon()
+        .args([
+            "solve",
+            "models/arm_sagittal.toml",
+            "--criterion",
+            "cc",
+            "--backend",
+            "sqp",
+            "--nt",
+            "8",
+            "--nk",
+            "9",
+        ])
+        .args(flags)
+        .arg("--out")
+        .arg(&dir)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap();
+    std::fs::remove_dir_all(&dir).ok();
+    out
+}
+
+#[test]
+fn a_quiet_solve_writes_nothing_to_stderr() {
+    let out = solve_small("quiet", &["--quiet"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+    assert!(
+        out.stderr.is_empty(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(String::from_utf8_lossy(&out.stdout).contains("wrote"));
+    // Without a terminal the default line is not drawn either.
+    assert!(solve_small("default", &[]).stderr.is_empty());
+}
+
+#[test]
+fn a_verbose_solve_prints_the_iteration_table() {
+    let out = solve_small("verbose", &["-v"]);
+    assert!(out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    let header = err
+        .lines()
+        .position(|l| {
+            let words: Vec<&str> = l.split_whitespace().collect();
+            words.first() == Some(&"iter") && words.get(1) == Some(&"objective")
+        })
+        .unwrap_or_else(|| panic!("no iteration header in\n{err}"));
+    let rows = err
+        .lines()
+        .skip(header + 1)
+        .filter(|l| {
+            let words: Vec<&str> = l.split_whitespace().collect();
+            words.len() >= 5
+                && words[0].parse::<usize>().is_ok()
+                && words[1].parse::<f64>().is_ok_and(f64::is_finite)
+        })
+        .count();
+    assert!(rows >= 1, "no iteration line in\n{err}");
+    // The table goes to stderr only: stdout has the result, not the table.
+    assert!(!String::from_utf8_lossy(&out.stdout).contains("inf_pr"));
+}
+
+#[test]
+fn quiet_and_verbose_conflict() {
+    let out = solve_small("both", &["-v", "--quiet"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("cannot be used with"));
+}

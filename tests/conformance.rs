@@ -168,7 +168,7 @@ fn every_backend_solves_every_model_and_criterion() {
                     grid: GRID,
                     starts: 1,
                     options: tight(),
-                    progress: false,
+                    progress: optcon::progress::Progress::Quiet,
                     force: false,
                 };
                 let n_vars = optcon::transcribe(&model, &model.problem, criterion, GRID)

@@ -18,7 +18,7 @@ fn case(m: &mechanics::ModelFile, backend: optcon::Backend, nt: usize) -> Case<'
         },
         starts: 1,
         options: options(),
-        progress: false,
+        progress: optcon::progress::Progress::Quiet,
         force: false,
     }
 }

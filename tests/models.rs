@@ -27,7 +27,7 @@ fn solve(name: &str, criterion: Criterion, variant: Option<&str>, starts: usize)
                 grid: GridOverride::default(),
                 starts,
                 options: options(),
-                progress: false,
+                progress: optcon::progress::Progress::Quiet,
                 force: false,
             };
             solve_case(&case).unwrap()

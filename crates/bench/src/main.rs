@@ -5,13 +5,18 @@
 //!
 //! `cargo run --release -p bench -- --backend ipopt|nlopt|sqp|all [--model NAME]...
 //! [--criterion cc|ct|qj|qa|qv|all] [--nt N | --grid 16,32,64] [--nk N] [--json FILE]
-//! [--report FILE.md] [--agree-tol OBJ[,STATES]] [--continuation] [--peer casadi [--install-peer]]`
+//! [--report FILE.md|DIR] [--agree-tol OBJ[,STATES]] [--continuation] [--peer casadi [--install-peer]]
+//! [--quiet]`
+//!
+//! On a terminal, standard error shows a progress bar over the cases (the
+//! case being solved, the time elapsed and an estimate of the time left);
+//! nothing of it reaches standard output or the JSON.
 
 mod peer;
 
 use anyhow::{bail, Context, Result};
 use clap::Parser;
-use optcon::compare::{compare_all, markdown_report, text_report, Comparison, Tolerances};
+use optcon::compare::{compare_all, text_report, Comparison, Tolerances};
 use optcon::tables::{
     colinearity, colinearity_table, cost_table, solve_header, solve_line, Colinearity,
 };
@@ -63,7 +68,9 @@ struct Args {
     /// Write every run and table as JSON.
     #[arg(long)]
     json: Option<PathBuf>,
-    /// Write the comparison report as Markdown.
+    /// Write the comparison report: FILE.md as Markdown; any other path as a
+    /// folder with comparison.html (criteria and backends overlaid, the
+    /// tables, disagreements marked) and comparison.md.
     #[arg(long)]
     report: Option<PathBuf>,
     /// A native option, BACKEND:NAME=VALUE (repeatable), e.g. sqp:qp_solver=ipm.
@@ -86,6 +93,9 @@ struct Args {
     /// jit (see peer/casadi_tfe.py).
     #[arg(long, requires = "peer", default_value = "mx", value_parser = ["mx", "thread", "expand", "jit"])]
     peer_form: String,
+    /// No progress bar on standard error.
+    #[arg(long)]
+    quiet: bool,
 }
 
 #[derive(Serialize)]
@@ -413,6 +423,33 @@ fn run(args: Args) -> Result<()> {
         .iter()
         .map(|p| mechanics::load(p))
         .collect::<Result<Vec<_>, _>>()?;
+    // Every case the loops below solve, counted first for the progress bar.
+    let count_cases = |model: &mechanics::ModelFile| -> usize {
+        let mut problems: Vec<Option<&mechanics::file::Variant>> = vec![None];
+        if !args.no_variants {
+            problems.extend(model.problem.variants.iter().map(Some));
+        }
+        problems
+            .iter()
+            .map(|v| {
+                v.and_then(|v| v.criteria.clone())
+                    .unwrap_or_else(|| model.problem.criteria.clone())
+                    .iter()
+                    .filter(|name| {
+                        let c: Option<Criterion> = name.parse().ok();
+                        only.is_none() || c == only
+                    })
+                    .count()
+            })
+            .sum()
+    };
+    let cases: usize = models.iter().map(count_cases).sum::<usize>() * grids.len() * usable.len();
+    let mut bar = if args.quiet {
+        optcon::progress::Bar::hidden(cases)
+    } else {
+        optcon::progress::Bar::new(cases)
+    };
+    bar.tick_every(std::time::Duration::from_millis(500));
     let (mut solved, mut total) = (0, 0);
     // The last solution of each case on a coarser grid (--continuation).
     let mut previous: BTreeMap<CaseKey, optcon::Solved> = BTreeMap::new();
@@ -447,7 +484,7 @@ fn run(args: Args) -> Result<()> {
                             grid: *grid,
                             starts: args.starts,
                             options: options.clone(),
-                            progress: false,
+                            progress: optcon::progress::Progress::Quiet,
                             force: args.force,
                         };
                         let key = (
@@ -461,12 +498,22 @@ fn run(args: Args) -> Result<()> {
                         } else {
                             None
                         };
-                        let s = match solve_case_from(&case, start) {
+                        let label = format!(
+                            "{}{} {name} {backend}{}",
+                            model.name,
+                            variant.map_or(String::new(), |v| format!(" {}", v.name)),
+                            grid.nt.map_or(String::new(), |nt| format!(" N_t={nt}"))
+                        );
+                        bar.show(&label);
+                        let result = solve_case_from(&case, start);
+                        bar.clear();
+                        let s = match result {
                             Ok(s) => s,
                             Err(e @ optcon::Error::TooLarge { .. }) => {
                                 let line = format!("{} {name} {backend}: {e}", model.name);
                                 println!("    refused: {line}");
                                 out.refused.push(line);
+                                bar.advance();
                                 continue;
                             }
                             Err(e) => {
@@ -480,7 +527,10 @@ fn run(args: Args) -> Result<()> {
                             let sum = cumulative.entry(key.clone()).or_insert(0.0);
                             *sum += s.run.build_s + s.run.wall_s;
                             let so_far = args.continuation.then_some(*sum);
-                            match race.run(&s, so_far, &tol) {
+                            bar.show(&format!("{label} (peer)"));
+                            let raced = race.run(&s, so_far, &tol);
+                            bar.clear();
+                            match raced {
                                 Ok(r) => {
                                     peer::print_line(&r);
                                     out.peer.push(r);
@@ -493,6 +543,7 @@ fn run(args: Args) -> Result<()> {
                                 }
                             }
                         }
+                        bar.advance();
                         total += 1;
                         solved += usize::from(s.run.succeeded());
                         if args.continuation && s.run.succeeded() {
@@ -522,6 +573,7 @@ fn run(args: Args) -> Result<()> {
             }
         }
     }
+    drop(bar);
     println!("\n{solved} of {total} solves converged");
     out.scaling = scaling(&out.runs);
     if !out.scaling.is_empty() {
@@ -533,13 +585,21 @@ fn run(args: Args) -> Result<()> {
     if usable.len() > 1 {
         out.comparison = compare_all(&out.runs, &tol);
         println!("\n{}", text_report(&out.comparison, &tol));
-        if let Some(path) = &args.report {
-            optcon::export::write_atomic(path, markdown_report(&out.comparison, &tol).as_bytes())
-                .with_context(|| format!("writing {}", path.display()))?;
-            println!("wrote {}", path.display());
+    }
+    if let Some(path) = &args.report {
+        let markdown_only = path.extension().is_some_and(|e| e == "md");
+        if markdown_only && usable.len() < 2 {
+            println!("--report FILE.md needs at least two available backends; none written");
+        } else {
+            // A folder gets the overlays of every model's criteria (and backends) too.
+            let files: Vec<&mechanics::ModelFile> = models.iter().collect();
+            let written =
+                optcon::report::write_comparison(path, &files, &out.runs, &out.comparison, &tol)
+                    .with_context(|| format!("writing {}", path.display()))?;
+            for f in written {
+                println!("wrote {}", f.display());
+            }
         }
-    } else if args.report.is_some() {
-        println!("--report needs at least two available backends; none written");
     }
     if let Some(path) = &args.json {
         let bytes = serde_json::to_vec_pretty(&out)?;

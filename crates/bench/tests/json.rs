@@ -26,7 +26,19 @@ fn json_has_the_documented_fields() {
         text.contains("cost terms of each solution") && text.contains("colinearity gamma_ij"),
         "{text}"
     );
-    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();
+    // Progress is drawn on a terminal only, and never on standard output.
+    assert!(
+        !text.contains("elapsed"),
+        "progress on standard output: {text}"
+    );
+    assert!(
+        out.stderr.is_empty(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let bytes = std::fs::read(&path).unwrap();
+    assert!(!String::from_utf8_lossy(&bytes).contains("elapsed"));
+    let v: serde_json::Value = serde_json::from_slice(&bytes).unwrap();
     let runs = v["runs"].as_array().unwrap();
     assert_eq!(
         runs.len(),
