@@ -12,9 +12,10 @@ peer-deps:
 race: deps
 	cargo run --release -p bench -- --backend ipopt --model arm_sagittal --model arm_horizontal_small --model arm_horizontal_large --criterion cc --no-variants --grid 32,512 --peer casadi
 
-# The standard suite with Ipopt: every model and criterion, the thesis' tables.
+# The standard suite with Ipopt: every model and criterion, the thesis' tables,
+# and the pictures: out/bench/index.html links a report of every solve.
 bench: deps
-	cargo run --release -p bench -- --backend ipopt
+	cargo run --release -p bench -- --backend ipopt --report out/bench
 
 # The whole test suite, then the build without native libraries (pure-Rust
 # SQP and factorisation only): it must build, list the native backends as

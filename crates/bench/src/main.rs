@@ -451,6 +451,12 @@ fn run(args: Args) -> Result<()> {
     };
     bar.tick_every(std::time::Duration::from_millis(500));
     let (mut solved, mut total) = (0, 0);
+    // --report DIR: one page per solve, and an index.
+    let mut pages = args
+        .report
+        .as_ref()
+        .filter(|p| p.extension().is_none_or(|e| e != "md"))
+        .map(|dir| Pages::new(dir.clone()));
     // The last solution of each case on a coarser grid (--continuation).
     let mut previous: BTreeMap<CaseKey, optcon::Solved> = BTreeMap::new();
     let mut grids = grids;
@@ -523,6 +529,9 @@ fn run(args: Args) -> Result<()> {
                             }
                         };
                         print_run(&s.run);
+                        if let Some(pages) = &mut pages {
+                            pages.add(model, &s, backend)?;
+                        }
                         if let (Some(race), Backend::Ipopt) = (&race, backend) {
                             let sum = cumulative.entry(key.clone()).or_insert(0.0);
                             *sum += s.run.build_s + s.run.wall_s;
@@ -601,6 +610,9 @@ fn run(args: Args) -> Result<()> {
             }
         }
     }
+    if let Some(pages) = &pages {
+        println!("wrote {}", pages.index(&out.runs)?.display());
+    }
     if let Some(path) = &args.json {
         let bytes = serde_json::to_vec_pretty(&out)?;
         optcon::export::write_atomic(path, &bytes)
@@ -608,4 +620,105 @@ fn run(args: Args) -> Result<()> {
         println!("wrote {}", path.display());
     }
     Ok(())
+}
+
+/// The per-solve pages of `--report DIR` and their index.
+struct Pages {
+    dir: PathBuf,
+    /// (run index, page file name) per solve.
+    written: Vec<String>,
+}
+
+impl Pages {
+    fn new(dir: PathBuf) -> Pages {
+        Pages {
+            dir,
+            written: Vec::new(),
+        }
+    }
+
+    /// Writes the report of one solve as `<model>[-<variant>]-<criterion>-<backend>-nt<N_t>.html`.
+    fn add(
+        &mut self,
+        model: &mechanics::ModelFile,
+        s: &optcon::Solved,
+        backend: Backend,
+    ) -> Result<()> {
+        let r = &s.run;
+        let variant = r
+            .variant
+            .as_ref()
+            .map(|v| format!("-{v}"))
+            .unwrap_or_default();
+        let name = format!(
+            "{}{variant}-{}-{}-nt{}.html",
+            r.model, r.criterion, r.backend, r.nt
+        );
+        let versions = match backend.availability() {
+            nlp::Availability::Available { versions } => versions,
+            nlp::Availability::Unavailable { reason } => reason,
+        };
+        let page = optcon::report::solve_page(model, s, &versions);
+        optcon::report::write_page(&self.dir, &name, &page)
+            .with_context(|| format!("writing {}", self.dir.join(&name).display()))?;
+        self.written.push(name);
+        Ok(())
+    }
+
+    /// `index.html`: every solve with its status and a link to its page, and the comparison.
+    fn index(&self, runs: &[Run]) -> Result<PathBuf> {
+        use report::html::{Block, Cell, Mark, Page, Section};
+        let mut page = Page::new("optcon bench");
+        page.facts = vec![
+            ("solves".into(), runs.len().to_string()),
+            (
+                "converged".into(),
+                runs.iter().filter(|r| r.succeeded()).count().to_string(),
+            ),
+        ];
+        let mut s = Section::new("comparison");
+        s.push(Block::Links(vec![(
+            "criteria and backends overlaid, the agreement table".into(),
+            "comparison.html".into(),
+        )]));
+        page.sections.push(s);
+        let mut s = Section::new("every solve");
+        let rows = runs
+            .iter()
+            .zip(&self.written)
+            .map(|(r, file)| {
+                vec![
+                    Cell::new(r.model.clone()),
+                    Cell::new(r.variant.clone().unwrap_or_default()),
+                    Cell::new(r.criterion.clone()),
+                    Cell::new(r.backend.clone()),
+                    Cell::new(r.nt.to_string()),
+                    Cell::new(r.status.clone()).mark(if r.succeeded() {
+                        Mark::None
+                    } else {
+                        Mark::Bad
+                    }),
+                    Cell::new(format!("{:.6e}", r.objective)),
+                    Cell::new("report").link(file.clone()),
+                ]
+            })
+            .collect();
+        s.push(Block::Table {
+            header: [
+                "model",
+                "variant",
+                "criterion",
+                "backend",
+                "N_t",
+                "status",
+                "objective",
+                "page",
+            ]
+            .map(String::from)
+            .to_vec(),
+            rows,
+        });
+        page.sections.push(s);
+        Ok(optcon::report::write_page(&self.dir, "index.html", &page)?)
+    }
 }

@@ -17,6 +17,8 @@ pub struct Cell {
     pub text: String,
     /// Marking.
     pub mark: Mark,
+    /// A link the text leads to (a relative path beside the page).
+    pub link: Option<String>,
 }
 
 /// How a cell is marked.
@@ -38,7 +40,14 @@ impl Cell {
         Cell {
             text: text.into(),
             mark: Mark::None,
+            link: None,
         }
+    }
+
+    /// The same cell, leading to `href`.
+    pub fn link(mut self, href: impl Into<String>) -> Cell {
+        self.link = Some(href.into());
+        self
     }
 
     /// The same cell, marked.
@@ -72,6 +81,8 @@ pub enum Block {
     },
     /// Pictures side by side, wrapping: SVG or [`crate::stick::Movement::animation`] markup.
     Figures(Vec<String>),
+    /// A list of links to files beside the page: (text, relative path).
+    Links(Vec<(String, String)>),
 }
 
 /// A section: a heading and its blocks.
@@ -278,11 +289,35 @@ fn render_block(s: &mut String, b: &Block) {
                         Mark::Bad => " class=\"bad\"",
                         Mark::Good => " class=\"good\"",
                     };
-                    let _ = write!(s, "<td{class}>{}</td>", escape(&c.text));
+                    match &c.link {
+                        None => {
+                            let _ = write!(s, "<td{class}>{}</td>", escape(&c.text));
+                        }
+                        Some(href) => {
+                            let _ = write!(
+                                s,
+                                "<td{class}><a href=\"{}\">{}</a></td>",
+                                escape(href),
+                                escape(&c.text)
+                            );
+                        }
+                    }
                 }
                 s.push_str("</tr>");
             }
             s.push_str("</tbody></table>");
+        }
+        Block::Links(links) => {
+            s.push_str("<ul class=\"links\">");
+            for (text, href) in links {
+                let _ = write!(
+                    s,
+                    "<li><a href=\"{}\">{}</a></li>",
+                    escape(href),
+                    escape(text)
+                );
+            }
+            s.push_str("</ul>");
         }
         Block::Figures(f) => {
             s.push_str("<div class=\"figures\">");
@@ -306,17 +341,20 @@ mod tests {
         s.push(Block::Table {
             header: vec!["term".into(), "value".into()],
             rows: vec![vec![
-                Cell::new("Pi_cc"),
+                Cell::new("Pi_cc").link("a&b.html"),
                 Cell::new("13.25").mark(Mark::Best),
             ]],
         })
-        .push(Block::Warning("a & b".into()));
+        .push(Block::Warning("a & b".into()))
+        .push(Block::Links(vec![("arm cc".into(), "arm_cc.html".into())]));
         p.sections.push(s);
         let html = p.render();
         assert!(html.starts_with("<!DOCTYPE html>"));
         assert!(html.contains("<title>arm &lt;cc&gt;</title>"));
         assert!(html.contains("<td class=\"best\">13.25</td>"));
+        assert!(html.contains("<td><a href=\"a&amp;b.html\">Pi_cc</a></td>"));
         assert!(html.contains("a &amp; b"));
+        assert!(html.contains("<li><a href=\"arm_cc.html\">arm cc</a></li>"));
         assert_eq!(html.matches("<thead>").count(), 1);
         let bare = Page {
             sections: vec![Section {
