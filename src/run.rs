@@ -140,6 +140,9 @@ pub struct Run {
     /// Findings about the data or the optimum (inconsistent boundary data, a
     /// degenerate optimum, a pulling ground).
     pub warnings: Vec<String>,
+    /// The constraint tolerance the backend was given (the asked one, or
+    /// the round-off floor of the rows where that is larger).
+    pub constraint_tolerance: Option<f64>,
     /// Starts tried.
     pub starts: usize,
     /// Distinct local optima found among the converged starts (objective differing by > 1e-6 relative).
@@ -243,6 +246,46 @@ pub fn solve_case_from(case: &Case, start: Option<&Solved>) -> Result<Solved, Er
         z
     });
 
+    // The coarse solve's multipliers moved onto this grid, for a backend
+    // that takes them.
+    let duals = start
+        .filter(|from| {
+            solver.capabilities().warm_multipliers && from.solution.status.kind.is_success()
+        })
+        .map(|from| {
+            problem.regrid_multipliers(
+                &from.problem,
+                &nlp::Multipliers::from_solution(&from.solution),
+            )
+        });
+    // No tolerance below the rows' round-off floor (fine grids): raised, and said so.
+    let mut options = case.options.clone();
+    let mut notes = Vec::new();
+    // (A model that fails at the start point is the backend's to report.)
+    let floor = problem
+        .residual_floor(warm.as_deref().unwrap_or(&base))
+        .unwrap_or(0.0);
+    if let Some(t) = options.constraint_tolerance {
+        if floor > t {
+            let raised = round_up(floor);
+            notes.push(format!(
+                "constraint tolerance raised from {t:.1e} to {raised:.1e}: below that the rows are round-off at N_t = {} (their terms reach {:.1e} times ε)",
+                problem.grid().nt,
+                floor / f64::EPSILON
+            ));
+            options.constraint_tolerance = Some(raised);
+        }
+    }
+    // A start with multipliers is tried for a few iterations: where the
+    // coarse optimum is far from this grid's (the gait, whose optimum moves
+    // with N_t), it stalls, and the solve starts again from the primal values.
+    let mut warm_options = options.clone();
+    warm_options.max_iterations = Some(
+        options
+            .max_iterations
+            .unwrap_or(WARM_ATTEMPT_ITERATIONS)
+            .min(WARM_ATTEMPT_ITERATIONS),
+    );
     let starts = if warm.is_some() {
         1
     } else {
@@ -265,16 +308,43 @@ pub fn solve_case_from(case: &Case, start: Option<&Solved>) -> Result<Solved, Er
             perturbed_start(&problem, k)
         };
         problem.set_initial_point(&z0)?;
-        let s = if crate::progress::SolveDisplay::shows_anything(case.progress) {
-            let prefix = if starts > 1 {
-                format!("start {}/{starts}, ", k + 1)
-            } else {
-                String::new()
-            };
-            let mut display = crate::progress::SolveDisplay::new(case.progress, solving, prefix);
-            solver.solve_observed(&problem, &case.options, &mut display)?
+        let prefix = if starts > 1 {
+            format!("start {}/{starts}, ", k + 1)
         } else {
-            solver.solve(&problem, &case.options)?
+            String::new()
+        };
+        let mut quiet = nlp::NoObserver;
+        let mut display;
+        let observer: &mut dyn nlp::Observer =
+            if crate::progress::SolveDisplay::shows_anything(case.progress) {
+                display = crate::progress::SolveDisplay::new(case.progress, solving, prefix);
+                &mut display
+            } else {
+                &mut quiet
+            };
+        let s = match &duals {
+            Some(m) => {
+                let tried = solver.solve_warm(&problem, &warm_options, observer, m)?;
+                if tried.status.kind.is_success() {
+                    tried
+                } else {
+                    notes.push(format!(
+                        "the start with the coarse grid's multipliers ended {} after {} iterations; solved again from its primal values (the iterations and times count both)",
+                        tried.status.kind.as_str(), tried.iterations
+                    ));
+                    let mut again = solver.solve_observed(&problem, &options, observer)?;
+                    again.iterations += tried.iterations;
+                    again.wall_time += tried.wall_time;
+                    again.callback_time += tried.callback_time;
+                    if let (Some(a), Some(t)) =
+                        (&mut again.linear_solver_time, tried.linear_solver_time)
+                    {
+                        *a += t;
+                    }
+                    again
+                }
+            }
+            None => solver.solve_observed(&problem, &options, observer)?,
         };
         wall += s.wall_time;
         callbacks += s.callback_time;
@@ -340,6 +410,7 @@ pub fn solve_case_from(case: &Case, start: Option<&Solved>) -> Result<Solved, Er
         force_norm: tfe::outputs::force_norm(costs[0], g.duration),
         outputs: BTreeMap::new(),
         warnings: crate::derived::data_warnings(case.model, &spec, g.nt),
+        constraint_tolerance: None,
         starts,
         distinct_optima: optima.len(),
         Q: solution.x[..g.n_q()].to_vec(),
@@ -348,6 +419,8 @@ pub fn solve_case_from(case: &Case, start: Option<&Solved>) -> Result<Solved, Er
     let derived = crate::derived::derive(case.model, &spec, &problem, &solution.x, case.criterion);
     run.outputs = derived.outputs;
     run.warnings.extend(derived.warnings);
+    run.warnings.extend(notes);
+    run.constraint_tolerance = options.constraint_tolerance;
     Ok(Solved {
         run,
         problem,
@@ -361,4 +434,15 @@ impl Run {
     pub fn succeeded(&self) -> bool {
         matches!(self.status.as_str(), "solved" | "acceptable")
     }
+}
+
+/// Iterations a start with multipliers gets before the solve falls back to
+/// the primal start. With them, Ipopt needs 7 to 14 iterations per level on
+/// the arms, the jump and the muscle arm (32 → 2048).
+const WARM_ATTEMPT_ITERATIONS: usize = 25;
+
+/// `x` rounded up to two significant digits.
+fn round_up(x: f64) -> f64 {
+    let scale = 10f64.powf(x.log10().floor() - 1.0);
+    (x / scale).ceil() * scale
 }

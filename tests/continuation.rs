@@ -52,4 +52,72 @@ fn a_warm_fine_solve_matches_the_cold_one_in_fewer_iterations() {
         cold.run.iterations
     );
     assert!(warm.run.jac_nnz > 0 && warm.run.hess_nnz > 0);
+    // With the coarse multipliers Ipopt needs 12 (from the primal values alone: 21).
+    assert!(
+        warm.run.iterations <= 15,
+        "{} iterations",
+        warm.run.iterations
+    );
+    assert!(
+        !warm.run.warnings.iter().any(|w| w.contains("solved again")),
+        "{:?}",
+        warm.run.warnings
+    );
+}
+
+/// The gait's optimum moves with the grid (426 at N_t = 32, 8635 at 128), so
+/// the coarse multipliers mislead: the start with them stalls, and the solve
+/// starts again from the primal values and says so.
+#[test]
+#[cfg(feature = "ipopt")]
+fn a_misleading_warm_start_falls_back_to_the_primal_values() {
+    let m = model("gait_consistent");
+    let b = optcon::Backend::Ipopt;
+    let ct = |nt| Case {
+        criterion: Criterion::Ct,
+        ..case(&m, b, nt)
+    };
+    let coarse = solve_case(&ct(32)).unwrap();
+    let cold = solve_case(&ct(128)).unwrap();
+    let warm = solve_case_from(&ct(128), Some(&coarse)).unwrap();
+    assert!(warm.run.succeeded(), "{}", warm.run.status);
+    let rel = (warm.run.objective - cold.run.objective).abs() / cold.run.objective;
+    assert!(
+        rel < 1e-6,
+        "warm {} vs cold {}",
+        warm.run.objective,
+        cold.run.objective
+    );
+    assert!(
+        warm.run
+            .warnings
+            .iter()
+            .any(|w| w.contains("solved again from its primal values")),
+        "{:?}",
+        warm.run.warnings
+    );
+}
+
+/// At N_t = 2048 the equilibrium rows cannot be evaluated to 1e-8 N m: the
+/// tolerance is raised to their round-off floor, said in a warning, and the
+/// solve ends "solved" instead of "acceptable".
+#[test]
+#[cfg(feature = "ipopt")]
+fn the_constraint_tolerance_is_raised_to_the_round_off_floor() {
+    let m = model("arm_sagittal");
+    let fine = solve_case(&case(&m, optcon::Backend::Ipopt, 2048)).unwrap();
+    assert_eq!(fine.run.status, "solved");
+    let used = fine.run.constraint_tolerance.unwrap();
+    assert!(used > 1e-8 && used < 1e-5, "{used}");
+    assert!(
+        fine.run
+            .warnings
+            .iter()
+            .any(|w| w.contains("constraint tolerance raised from 1.0e-8")),
+        "{:?}",
+        fine.run.warnings
+    );
+    // On the thesis grid nothing changes.
+    let coarse = solve_case(&case(&m, optcon::Backend::Ipopt, 32)).unwrap();
+    assert_eq!(coarse.run.constraint_tolerance, Some(1e-8));
 }

@@ -318,7 +318,17 @@ impl Race {
         cumulative: Option<f64>,
         tol: &optcon::compare::Tolerances,
     ) -> Result<PeerRun> {
-        let file = problem_file(&s.problem, &self.ipopt_options, &self.form)?;
+        // The constraint tolerance our solve was given (raised to the rows'
+        // round-off floor on fine grids), so both solve the same problem.
+        let mut options = self.ipopt_options.clone();
+        if let Some(t) = s.run.constraint_tolerance {
+            for (name, value) in options.iter_mut() {
+                if name == "constr_viol_tol" {
+                    *value = nlp::NativeValue::Num(t);
+                }
+            }
+        }
+        let file = problem_file(&s.problem, &options, &self.form)?;
         let reply = solve(&file, &self.dir)?;
         let r = &s.run;
         let nq = r.Q.len();

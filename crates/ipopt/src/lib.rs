@@ -85,47 +85,47 @@ pub struct Ipopt;
 /// Starting multipliers for a warm start, typically from an earlier
 /// [`Solution`] of a similar problem ([`WarmStart::from_solution`]). The
 /// primal starting point is still [`Nlp::initial_point`].
-#[derive(Debug, Clone, PartialEq, Default)]
-pub struct WarmStart {
-    /// Constraint multipliers (length `m`).
-    pub lambda: Vec<f64>,
-    /// Lower-bound multipliers (length `n`).
-    pub z_lower: Vec<f64>,
-    /// Upper-bound multipliers (length `n`).
-    pub z_upper: Vec<f64>,
+pub type WarmStart = nlp::Multipliers;
+
+/// What a warm start sets where the caller's native options do not.
+/// Multipliers alone help little at Ipopt's default barrier (μ₀ = 0.1 pulls
+/// the iterate back into the interior): with μ₀ = 1e-8 and the point pushed
+/// at most 1e-5 off its bounds, grid continuation on the sagittal arm
+/// (α_cc, N_t = 32 → 2048) takes 12, 9 and 8 iterations per level against
+/// 21, 25 and 42 from the primal values alone (`bench --continuation`).
+fn warm_start_defaults() -> [(&'static str, NativeValue); 7] {
+    [
+        ("warm_start_init_point", NativeValue::Str("yes".into())),
+        ("mu_init", NativeValue::Num(1e-8)),
+        ("warm_start_bound_push", NativeValue::Num(1e-5)),
+        ("warm_start_bound_frac", NativeValue::Num(1e-5)),
+        ("warm_start_slack_bound_push", NativeValue::Num(1e-5)),
+        ("warm_start_slack_bound_frac", NativeValue::Num(1e-5)),
+        ("warm_start_mult_bound_push", NativeValue::Num(1e-5)),
+    ]
 }
 
-impl WarmStart {
-    /// The multipliers of `solution`.
-    pub fn from_solution(solution: &Solution) -> WarmStart {
-        WarmStart {
-            lambda: solution.lambda.clone(),
-            z_lower: solution.z_lower.clone(),
-            z_upper: solution.z_upper.clone(),
+/// Checks the lengths and values of a warm start against the problem.
+fn check_warm(w: &WarmStart, n: usize, m: usize) -> Result<(), SolveError> {
+    for (name, values, len) in [
+        ("lambda", &w.lambda, m),
+        ("z_lower", &w.z_lower, n),
+        ("z_upper", &w.z_upper, n),
+    ] {
+        if values.len() != len {
+            return Err(SolveError::Problem(format!(
+                "warm start: {name} has length {}, the problem needs {len}",
+                values.len()
+            )));
+        }
+        if let Some(i) = values.iter().position(|v| !v.is_finite()) {
+            return Err(SolveError::Problem(format!(
+                "warm start: {name}[{i}] = {} is not finite",
+                values[i]
+            )));
         }
     }
-
-    fn check(&self, n: usize, m: usize) -> Result<(), SolveError> {
-        for (name, values, len) in [
-            ("lambda", &self.lambda, m),
-            ("z_lower", &self.z_lower, n),
-            ("z_upper", &self.z_upper, n),
-        ] {
-            if values.len() != len {
-                return Err(SolveError::Problem(format!(
-                    "warm start: {name} has length {}, the problem needs {len}",
-                    values.len()
-                )));
-            }
-            if let Some(i) = values.iter().position(|v| !v.is_finite()) {
-                return Err(SolveError::Problem(format!(
-                    "warm start: {name}[{i}] = {} is not finite",
-                    values[i]
-                )));
-            }
-        }
-        Ok(())
-    }
+    Ok(())
 }
 
 /// The library versions this backend was built against, e.g.
@@ -155,7 +155,7 @@ impl Ipopt {
     /// `IpoptSolve` returning (time queued behind other solves excluded);
     /// `Solution::callback_time` sums the time inside the `Nlp` callbacks;
     /// `Solution::iterations` is the last iteration count Ipopt reported.
-    pub fn solve_warm(
+    pub fn solve_with_multipliers(
         &self,
         nlp: &dyn Nlp,
         options: &Options,
@@ -166,12 +166,11 @@ impl Ipopt {
         let exact_hessian = options::uses_exact_hessian(&native);
         let data = ProblemData::gather(nlp, exact_hessian)?;
         if let Some(w) = warm {
-            w.check(data.n, data.m)?;
-            if !native.iter().any(|(k, _)| k == "warm_start_init_point") {
-                native.push((
-                    "warm_start_init_point".into(),
-                    NativeValue::Str("yes".into()),
-                ));
+            check_warm(w, data.n, data.m)?;
+            for (name, value) in warm_start_defaults() {
+                if !native.iter().any(|(k, _)| k == name) {
+                    native.push((name.to_string(), value));
+                }
             }
         }
         let multipliers = warm.map(|w| ffi::Multipliers {
@@ -246,6 +245,7 @@ impl Solver for Ipopt {
             exact_hessian: true,
             max_vars: None,
             thread_safe: false,
+            warm_multipliers: true,
         }
     }
 
@@ -255,6 +255,16 @@ impl Solver for Ipopt {
         options: &Options,
         observer: &mut dyn Observer,
     ) -> Result<Solution, SolveError> {
-        self.solve_warm(nlp, options, observer, None)
+        self.solve_with_multipliers(nlp, options, observer, None)
+    }
+
+    fn solve_warm(
+        &self,
+        nlp: &dyn Nlp,
+        options: &Options,
+        observer: &mut dyn Observer,
+        warm: &nlp::Multipliers,
+    ) -> Result<Solution, SolveError> {
+        self.solve_with_multipliers(nlp, options, observer, Some(warm))
     }
 }

@@ -69,7 +69,7 @@ fn a_warm_start_at_the_optimum_converges_faster() {
     options.set_native("ipopt", "mu_init", NativeValue::Num(1e-9));
     let problem = StartAtOptimum(Hs071::new());
     let warm = ipopt::Ipopt
-        .solve_warm(&problem, &options, &mut NoObserver, Some(&warm_start))
+        .solve_with_multipliers(&problem, &options, &mut NoObserver, Some(&warm_start))
         .unwrap();
     assert_eq!(warm.status.kind, StatusKind::Solved, "{:?}", warm.status);
     assert_hs071_optimum(&warm.x, warm.objective, 1e-6);
@@ -88,7 +88,7 @@ fn a_warm_start_of_the_wrong_size_is_a_problem_error() {
         z_lower: vec![0.0; 4],
         z_upper: vec![0.0; 4],
     };
-    match ipopt::Ipopt.solve_warm(
+    match ipopt::Ipopt.solve_with_multipliers(
         &Hs071::new(),
         &Options::default(),
         &mut NoObserver,

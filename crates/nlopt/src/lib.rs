@@ -200,6 +200,7 @@ impl Solver for Slsqp {
             exact_hessian: false,
             max_vars: Some(MAX_VARS),
             thread_safe: true,
+            warm_multipliers: false,
         }
     }
 

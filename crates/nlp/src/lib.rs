@@ -59,5 +59,6 @@ pub use observe::{IterInfo, NoObserver, Observer};
 pub use options::{HessianMode, NativeValue, Options, OptionsError};
 pub use problem::{check_bounds, max_violation, EvalError, Nlp, ProblemData};
 pub use solution::{
-    Availability, Capabilities, Estimate, Solution, SolveError, Solver, Status, StatusKind,
+    Availability, Capabilities, Estimate, Multipliers, Solution, SolveError, Solver, Status,
+    StatusKind,
 };

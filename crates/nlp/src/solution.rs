@@ -172,6 +172,33 @@ pub struct Capabilities {
     pub max_vars: Option<usize>,
     /// Several solves may run at once in one process without a lock.
     pub thread_safe: bool,
+    /// Takes starting multipliers ([`Solver::solve_warm`]); the others start
+    /// their multipliers as they always do.
+    pub warm_multipliers: bool,
+}
+
+/// Starting multipliers for a warm start: λ per constraint row, and the
+/// lower- and upper-bound multipliers per variable (the signs of
+/// [`Solution`]'s).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Multipliers {
+    /// Constraint multipliers (length `m`).
+    pub lambda: Vec<f64>,
+    /// Lower-bound multipliers (length `n`).
+    pub z_lower: Vec<f64>,
+    /// Upper-bound multipliers (length `n`).
+    pub z_upper: Vec<f64>,
+}
+
+impl Multipliers {
+    /// The multipliers of `solution`.
+    pub fn from_solution(solution: &Solution) -> Multipliers {
+        Multipliers {
+            lambda: solution.lambda.clone(),
+            z_lower: solution.z_lower.clone(),
+            z_upper: solution.z_upper.clone(),
+        }
+    }
 }
 
 /// What a solve of a given size is expected to need.
@@ -204,6 +231,19 @@ pub trait Solver {
         options: &Options,
         observer: &mut dyn Observer,
     ) -> Result<Solution, SolveError>;
+    /// Solves `nlp` from its initial point with starting multipliers `warm`
+    /// where the backend takes them (`capabilities().warm_multipliers`);
+    /// the default ignores them.
+    fn solve_warm(
+        &self,
+        nlp: &dyn Nlp,
+        options: &Options,
+        observer: &mut dyn Observer,
+        warm: &Multipliers,
+    ) -> Result<Solution, SolveError> {
+        let _ = warm;
+        self.solve_observed(nlp, options, observer)
+    }
     /// Solves `nlp` from its initial point without an observer.
     fn solve(&self, nlp: &dyn Nlp, options: &Options) -> Result<Solution, SolveError> {
         self.solve_observed(nlp, options, &mut crate::NoObserver)

@@ -241,6 +241,7 @@ impl Solver for Sqp {
             exact_hessian: true,
             max_vars: None,
             thread_safe: true,
+            warm_multipliers: false,
         }
     }
 

@@ -27,6 +27,7 @@ mod guess;
 pub mod outputs;
 pub mod problem;
 pub mod regrid;
+mod roundoff;
 pub mod transcription;
 
 pub use costs::Criterion;

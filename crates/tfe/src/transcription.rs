@@ -43,6 +43,9 @@ pub struct Transcription<D: Dynamics> {
     pub(crate) g_lower: Vec<f64>,
     pub(crate) g_upper: Vec<f64>,
     pub(crate) linear_rows: Vec<LinearRow>,
+    /// Per linear row, the station it holds at (restrictions), or `None`
+    /// (conditions at one instant, e.g. zero end accelerations).
+    pub(crate) linear_row_stations: Vec<Option<usize>>,
     pub(crate) station_constraints: Vec<StationConstraint>,
     pub(crate) collocation_constraints: Vec<CollocationConstraint>,
     /// (constraint index, station) per block of station rows.
@@ -76,6 +79,7 @@ impl<D: Dynamics> Transcription<D> {
         let mut x_lower = vec![f64::NEG_INFINITY; n];
         let mut x_upper = vec![f64::INFINITY; n];
         let mut linear_rows: Vec<LinearRow> = b.equalities.clone();
+        let mut linear_row_stations: Vec<Option<usize>> = vec![None; linear_rows.len()];
         for r in &b.restrictions {
             if let [(i, w)] = r.terms[..] {
                 if w == 0.0 {
@@ -102,6 +106,7 @@ impl<D: Dynamics> Transcription<D> {
                 }
             } else {
                 for j in 0..=nt {
+                    linear_row_stations.push(Some(j));
                     linear_rows.push(LinearRow {
                         name: format!("restriction {} at station {j}", r.name),
                         terms: r
@@ -306,6 +311,7 @@ impl<D: Dynamics> Transcription<D> {
             g_lower,
             g_upper,
             linear_rows: merged_rows,
+            linear_row_stations,
             station_constraints: b.station_constraints,
             collocation_constraints: b.collocation_constraints,
             station_rows,
