@@ -352,7 +352,12 @@ pub fn read_mot(text: &str) -> Result<Motion, MotionError> {
     if first.contains('=') || first.trim().eq_ignore_ascii_case("endheader") {
         header.push((1, first));
     } else {
-        name = first.trim().to_string();
+        // OpenSim's first line is the name itself; SIMM's reads "name NAME".
+        let first = first.trim();
+        name = match first.split_once(char::is_whitespace) {
+            Some(("name", rest)) => rest.trim().to_string(),
+            _ => first.to_string(),
+        };
     }
     let mut ended = false;
     let mut end_line = 1;
@@ -483,6 +488,7 @@ mod tests {
         let simm = "name walk\ndatacolumns 2\ndatarows 2\nrange 0 1\nendheader\ntime q\n0 1\n1 2\n";
         let m = read_mot(simm).unwrap();
         assert_eq!((m.labels.len(), m.rows.len()), (2, 2));
+        assert_eq!(m.name, "walk");
         let wrong = simm.replace("datarows 2", "datarows 3");
         assert!(read_mot(&wrong).is_err());
     }

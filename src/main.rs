@@ -599,6 +599,10 @@ fn compare(
 ) -> Result<ExitCode> {
     use optcon::compare::{compare_all, text_report, Tolerances};
     let tol = Tolerances::parse(agree_tol).map_err(anyhow::Error::msg)?;
+    // A bad --report path fails now, not after the solves.
+    if let Some(p) = &report {
+        optcon::report::report_is_folder(p).map_err(anyhow::Error::msg)?;
+    }
     let backends = optcon::parse_backends(backends).map_err(anyhow::Error::msg)?;
     let path = optcon::resolve_model(model);
     let file = mechanics::load(&path)?;

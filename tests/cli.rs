@@ -91,6 +91,50 @@ fn solve_writes_json_and_csv() {
         .next()
         .unwrap()
         .contains("shoulder_torque [N m]"));
+    // The pictures: one self-contained page with the animation and the plots.
+    let report = std::fs::read_to_string(dir.join("report.html")).unwrap();
+    assert!(report.starts_with("<!DOCTYPE html>"));
+    assert_eq!(report.matches("class=\"movie\"").count(), 1);
+    assert!(report.matches("<svg class=\"plot\"").count() >= 4);
+    assert!(!report.contains("src=\"http") && !report.contains("href=\"http"));
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn sweep_writes_its_study_as_a_page() {
+    let dir = std::env::temp_dir().join(format!("optcon-sweep-{}", std::process::id()));
+    let out = optcon()
+        .args([
+            "sweep",
+            "models/arm_horizontal_small.toml",
+            "--backend",
+            "sqp",
+            "--nt",
+            "8",
+            "--set",
+            "nk=5,9",
+            "--quiet",
+            "--out",
+        ])
+        .arg(&dir)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let page = std::fs::read_to_string(dir.join("sweep.html")).unwrap();
+    // The cases' table (two rows) and, with N_k swept, the objective and
+    // the force norm against N_k and each control in both cases.
+    assert!(
+        page.contains(">nk=5</td>") && page.contains(">nk=9</td>"),
+        "{page}"
+    );
+    assert!(page.contains("objective against N_k"));
+    assert_eq!(page.matches("<svg class=\"plot\"").count(), 4);
     std::fs::remove_dir_all(&dir).ok();
 }
 

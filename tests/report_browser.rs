@@ -151,7 +151,8 @@ fn comparison_and_sweep_pages_render_with_their_overlays() {
     assert_eq!(verdicts, pairs);
     // Two coordinates and two controls, each with every run overlaid; one cost table row per run.
     assert_eq!(result["svgs"], 4);
-    assert!(html.matches("α_cc ").count() >= 4);
+    // Every overlay plot has a legend entry per run.
+    assert_eq!(html.matches("class=\"legend\"").count(), 4 * runs.len());
 
     // A sweep over N_k, read back the way `optcon sweep` reads its result files.
     let mut cases = Vec::new();

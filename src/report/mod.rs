@@ -30,10 +30,26 @@ pub fn write_page(
     Ok(path)
 }
 
-/// Writes a comparison where `--report PATH` asks: a path ending in `.md`
-/// gets the Markdown report alone (as before pages existed); any other path
-/// is a folder that gets `comparison.html` (the overlays) and
-/// `comparison.md`. Returns the files written.
+/// What `--report PATH` asks for: `Ok(false)` for a Markdown file
+/// (`FILE.md`, as before the pages existed), `Ok(true)` for a folder of pages
+/// (a path without an extension, or an existing folder); any other path is
+/// refused, so that a misspelt file name does not silently become a folder.
+pub fn report_is_folder(path: &std::path::Path) -> Result<bool, String> {
+    match path.extension().and_then(|e| e.to_str()) {
+        Some(e) if e.eq_ignore_ascii_case("md") => Ok(false),
+        _ if path.is_dir() => Ok(true),
+        None => Ok(true),
+        Some(e) => Err(format!(
+            "--report {}: expected FILE.md (the Markdown comparison) or a folder without an extension (the HTML pages), not a .{e} file",
+            path.display()
+        )),
+    }
+}
+
+/// Writes a comparison where `--report PATH` asks ([`report_is_folder`]):
+/// `FILE.md` gets the Markdown report alone; a folder gets
+/// `comparison.html` (the overlays) and `comparison.md`. Returns the files
+/// written.
 pub fn write_comparison(
     path: &std::path::Path,
     models: &[&mechanics::ModelFile],
@@ -42,7 +58,9 @@ pub fn write_comparison(
     tol: &crate::compare::Tolerances,
 ) -> std::io::Result<Vec<std::path::PathBuf>> {
     let markdown = crate::compare::markdown_report(comparisons, tol);
-    if path.extension().is_some_and(|e| e == "md") {
+    let folder = report_is_folder(path)
+        .map_err(|e| std::io::Error::new(std::io::ErrorKind::InvalidInput, e))?;
+    if !folder {
         crate::export::write_atomic(path, markdown.as_bytes())?;
         return Ok(vec![path.to_path_buf()]);
     }
@@ -76,6 +94,7 @@ pub fn hermite_samples(
     duration: f64,
     per: usize,
 ) -> (Vec<f64>, Vec<Vec<f64>>) {
+    let per = per.max(1);
     let stride = 2 * nd;
     let nt = (states.len() / stride.max(1)).saturating_sub(1);
     let h = duration / nt.max(1) as f64;
@@ -112,18 +131,33 @@ mod tests {
     use super::*;
 
     #[test]
+    fn a_report_path_is_a_markdown_file_or_a_folder() {
+        use std::path::Path;
+        assert_eq!(report_is_folder(Path::new("out/comparison.md")), Ok(false));
+        assert_eq!(report_is_folder(Path::new("out/REPORT.MD")), Ok(false));
+        assert_eq!(report_is_folder(Path::new("out/bench")), Ok(true));
+        assert_eq!(report_is_folder(Path::new(".")), Ok(true));
+        let e = report_is_folder(Path::new("out/report.txt")).unwrap_err();
+        assert!(e.contains("FILE.md") && e.contains(".txt"), "{e}");
+    }
+
+    #[test]
     fn hermite_samples_reproduce_a_cubic() {
         // q(t) = t³ − t on [0, 2], two intervals: stations (q, q̇) at t = 0, 1, 2.
         let f = |t: f64| t * t * t - t;
         let df = |t: f64| 3.0 * t * t - 1.0;
+        // Two coordinates, interleaved per station as (q1, q̇1, q2, q̇2).
+        let g = |t: f64| 0.5 - 2.0 * t * t;
+        let dg = |t: f64| -4.0 * t;
         let states: Vec<f64> = [0.0, 1.0, 2.0]
             .iter()
-            .flat_map(|&t| [f(t), df(t)])
+            .flat_map(|&t| [f(t), df(t), g(t), dg(t)])
             .collect();
-        let (t, q) = hermite_samples(&states, 1, 2.0, 4);
+        let (t, q) = hermite_samples(&states, 2, 2.0, 4);
         assert_eq!(t.len(), 9);
-        for (t, q) in t.iter().zip(&q[0]) {
-            assert!((q - f(*t)).abs() < 1e-12, "{t}: {q}");
+        for (k, t) in t.iter().enumerate() {
+            assert!((q[0][k] - f(*t)).abs() < 1e-12, "q1 at {t}");
+            assert!((q[1][k] - g(*t)).abs() < 1e-12, "q2 at {t}");
         }
     }
 }

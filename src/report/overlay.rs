@@ -85,11 +85,20 @@ fn overlay_section(model: Option<&ModelFile>, group: &[&Run]) -> Section {
     };
     let (coords, controls, unit) = names(model, first);
 
-    // The thesis' table: every cost term of every solution, smallest marked.
+    // The thesis' table: every cost term of every solution, the smallest
+    // among the converged ones marked (with those within 1e-6 of it).
     let rows: Vec<[f64; 7]> = group.iter().map(|r| costs_row(r)).collect();
     let best: Vec<f64> = (0..5)
-        .map(|k| rows.iter().map(|r| r[k]).fold(f64::INFINITY, f64::min))
+        .map(|k| {
+            group
+                .iter()
+                .zip(&rows)
+                .filter(|(r, _)| r.succeeded())
+                .map(|(_, v)| v[k])
+                .fold(f64::INFINITY, f64::min)
+        })
         .collect();
+    let is_best = |k: usize, x: f64| x <= best[k] + 1e-6 * best[k].abs();
     let table_rows = group
         .iter()
         .zip(&rows)
@@ -104,11 +113,13 @@ fn overlay_section(model: Option<&ModelFile>, group: &[&Run]) -> Section {
             ];
             for (k, x) in v.iter().enumerate() {
                 let c = Cell::new(format!("{x:.4e}"));
-                row.push(if k < 5 && *x == best[k] && group.len() > 1 {
-                    c.mark(Mark::Best)
-                } else {
-                    c
-                });
+                row.push(
+                    if k < 5 && r.succeeded() && is_best(k, *x) && group.len() > 1 {
+                        c.mark(Mark::Best)
+                    } else {
+                        c
+                    },
+                );
             }
             row
         })

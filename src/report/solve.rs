@@ -296,10 +296,12 @@ pub fn solve_page(model: &ModelFile, solved: &Solved, versions: &str) -> Page {
         format!("{} — the movement", run.model),
     );
     let every = 2 * g.nt.div_ceil(2 * (MAX_STILL_POSES - 1)).max(1);
-    let stations: Vec<f64> = (0..=g.nt)
-        .step_by(every)
-        .map(|j| g.station_time(j))
-        .collect();
+    // Every `every`-th station, and the last one always.
+    let mut shown: Vec<usize> = (0..=g.nt).step_by(every).collect();
+    if shown.last() != Some(&g.nt) {
+        shown.push(g.nt);
+    }
+    let stations: Vec<f64> = shown.iter().map(|&j| g.station_time(j)).collect();
     let still = movement(
         model,
         p,
@@ -313,9 +315,20 @@ pub fn solve_page(model: &ModelFile, solved: &Solved, versions: &str) -> Page {
         still.still(1, 520.0),
     ]));
     s.push(Block::Text(format!(
-        "Left: the stick figure at {FRAMES} instants; play it, or drag the slider. Right: the figure at every {} station (t = 0, {:.4} s, …), light to dark in time{}.",
-        if every == 2 { "second".to_string() } else { format!("{every}th") },
-        g.station_time(every.min(g.nt)),
+        "Left: the stick figure at {FRAMES} instants; play it, or drag the slider. Right: the figure at {} of the {} stations (t = {}), light to dark in time{}.",
+        shown.len(),
+        g.nt + 1,
+        if stations.len() > 4 {
+            format!(
+                "{}, {}, …, {} s",
+                report::ticks::number(stations[0]),
+                report::ticks::number(stations[1]),
+                report::ticks::number(stations[stations.len() - 1])
+            )
+        } else {
+            let t: Vec<String> = stations.iter().map(|&t| report::ticks::number(t)).collect();
+            format!("{} s", t.join(", "))
+        },
         if animation.point_names.is_empty() {
             String::new()
         } else {

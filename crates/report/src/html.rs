@@ -158,6 +158,8 @@ const SCRIPT: &str = r#"
 (function () {
   function Movie(root) {
     var data = JSON.parse(root.querySelector('script.frames').textContent);
+    this.frame = 0;
+    if (!data.t.length) { this.play = this.pause = function () {}; return; }
     var bone = root.querySelector('.bone.now');
     var points = root.querySelectorAll('circle.point');
     var com = root.querySelector('circle.com');

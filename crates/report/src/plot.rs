@@ -2,7 +2,7 @@
 //! paths in the plane drawn to scale.
 
 use crate::svg::{colour, escape, px, runs};
-use crate::ticks::{label, Axis};
+use crate::ticks::{labels, Axis};
 use std::fmt::Write;
 
 /// One curve.
@@ -207,11 +207,21 @@ impl Plot {
         (chars as f64 * 6.6 + 34.0).min(230.0)
     }
 
+    /// The picture's height: enough for the legend's rows.
+    fn full_height(&self) -> f64 {
+        if self.legend_width() == 0.0 {
+            self.height
+        } else {
+            self.height
+                .max(30.0 + 16.0 * self.series.len() as f64 + 10.0)
+        }
+    }
+
     /// The axes and the plot area.
     pub fn layout(&self) -> Layout {
         let (left, top) = (62.0, 30.0);
         let right = self.width - 14.0 - self.legend_width();
-        let bottom = self.height - 42.0;
+        let bottom = self.full_height() - 42.0;
         let (x0, x1) = range(self.series.iter().flat_map(|s| s.x.iter().copied()));
         let (y0, y1) = match self.kind {
             Kind::Stacked => {
@@ -261,7 +271,7 @@ impl Plot {
             s,
             r#"<svg class="plot" xmlns="http://www.w3.org/2000/svg" viewBox="0 0 {w} {h}" width="{w}" height="{h}" role="img"><title>{t}</title>"#,
             w = px(self.width),
-            h = px(self.height),
+            h = px(self.full_height()),
             t = escape(&self.title)
         );
         let _ = write!(
@@ -271,7 +281,7 @@ impl Plot {
             escape(&self.title)
         );
         // Grid, ticks and labels.
-        for &t in &l.x.ticks {
+        for (&t, text) in l.x.ticks.iter().zip(labels(&l.x.ticks, l.x.step)) {
             let (x, _) = l.to_px(t, l.y.lo);
             let _ = write!(
                 s,
@@ -279,11 +289,11 @@ impl Plot {
                 px(l.top),
                 px(l.bottom),
                 px(l.bottom + 15.0),
-                escape(&label(t, l.x.step)),
+                escape(&text),
                 x = px(x)
             );
         }
-        for &t in &l.y.ticks {
+        for (&t, text) in l.y.ticks.iter().zip(labels(&l.y.ticks, l.y.step)) {
             let (_, y) = l.to_px(l.x.lo, t);
             let _ = write!(
                 s,
@@ -292,7 +302,7 @@ impl Plot {
                 px(l.right),
                 px(l.left - 5.0),
                 px(y + 4.0),
-                escape(&label(t, l.y.step)),
+                escape(&text),
                 y = px(y)
             );
         }
@@ -308,7 +318,7 @@ impl Plot {
             s,
             r#"<text class="axis" x="{}" y="{}" text-anchor="middle">{}</text>"#,
             px(0.5 * (l.left + l.right)),
-            px(self.height - 6.0),
+            px(self.full_height() - 6.0),
             escape(&self.x_label)
         );
         let _ = write!(
@@ -395,11 +405,11 @@ impl Plot {
         let mut below = vec![0.0; xs.len()];
         for (i, top) in tops.iter().enumerate() {
             let mut pts = String::new();
-            for (k, &x) in xs.iter().enumerate() {
+            for (k, &x) in xs.iter().enumerate().filter(|(_, x)| x.is_finite()) {
                 let (a, b) = l.to_px(x, top[k]);
                 let _ = write!(pts, "{},{} ", px(a), px(b));
             }
-            for (k, &x) in xs.iter().enumerate().rev() {
+            for (k, &x) in xs.iter().enumerate().rev().filter(|(_, x)| x.is_finite()) {
                 let (a, b) = l.to_px(x, below[k]);
                 let _ = write!(pts, "{},{} ", px(a), px(b));
             }
@@ -473,7 +483,11 @@ fn fingerprint(p: &Plot) -> u64 {
         }
     };
     feed(p.title.as_bytes());
+    feed(p.x_label.as_bytes());
     feed(p.y_label.as_bytes());
+    feed(&[p.kind as u8]);
+    feed(&p.width.to_bits().to_le_bytes());
+    feed(&p.height.to_bits().to_le_bytes());
     for s in &p.series {
         feed(s.label.as_bytes());
         for v in s.x.iter().chain(&s.y) {
@@ -522,6 +536,37 @@ mod tests {
         let sy = (l.bottom - l.top) / (l.y.hi - l.y.lo);
         assert!((sx - sy).abs() < 1e-9 * sx, "{sx} {sy}");
         assert!(l.x.lo <= 0.0 && l.x.hi >= 0.4 && l.y.lo <= 0.0 && l.y.hi >= 0.1);
+        // A tall path widens the horizontal axis instead.
+        let tall = Series::new("toe", vec![0.0, 0.01], vec![0.0, 0.5]);
+        let l = Plot::path("p", "x", "y", vec![tall]).layout();
+        let sx = (l.right - l.left) / (l.x.hi - l.x.lo);
+        let sy = (l.bottom - l.top) / (l.y.hi - l.y.lo);
+        assert!((sx - sy).abs() < 1e-9 * sx, "{sx} {sy}");
+        assert!(l.x.hi - l.x.lo > 0.5 && l.y.lo <= 0.0 && l.y.hi >= 0.5);
+    }
+
+    #[test]
+    fn clip_paths_differ_between_plot_kinds_and_legends_fit() {
+        let s = Series::new("a", vec![0.0, 1.0], vec![0.0, 1.0]);
+        let id = |p: &Plot| p.svg().split("clipPath id=\"").nth(1).unwrap()[..12].to_string();
+        let lines = Plot::lines("t", "x", "y", vec![s.clone()]);
+        let path = Plot::path("t", "x", "y", vec![s.clone()]);
+        assert_ne!(id(&lines), id(&path));
+        let many: Vec<Series> = (0..30)
+            .map(|i| Series::new(format!("s{i}"), s.x.clone(), s.y.clone()))
+            .collect();
+        let p = Plot::lines("many", "x", "y", many);
+        let svg = p.svg();
+        let height: f64 = svg
+            .split("height=\"")
+            .nth(1)
+            .unwrap()
+            .split('"')
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap();
+        assert!(height >= 30.0 + 16.0 * 30.0, "{height}");
     }
 
     #[test]

@@ -131,7 +131,8 @@ impl Movement {
     }
 
     fn trace(&self, s: &mut String, v: &View, k: usize) {
-        for run in runs(self.poses.iter().map(|p| v.to_px(p.points[k]))) {
+        let at = |p: &Pose| p.points.get(k).copied().unwrap_or([f64::NAN; 2]);
+        for run in runs(self.poses.iter().map(|p| v.to_px(at(p)))) {
             let _ = write!(
                 s,
                 r#"<polyline class="trace" points="{run}" stroke="{}"/>"#,
@@ -198,10 +199,25 @@ impl Movement {
                 }
             }
         };
-        nums(
-            &mut s,
-            &mut self.time.iter().map(|t| (t * 1e6).round() / 1e6),
-        );
+        // Times to the microsecond (pixels need only two decimals).
+        let times: Vec<String> = self
+            .time
+            .iter()
+            .map(|t| {
+                if t.is_finite() {
+                    let v = format!("{t:.6}");
+                    let v = v.trim_end_matches('0').trim_end_matches('.');
+                    if v.is_empty() || v == "-" {
+                        "0".to_string()
+                    } else {
+                        v.to_string()
+                    }
+                } else {
+                    "null".to_string()
+                }
+            })
+            .collect();
+        s.push_str(&times.join(","));
         for (key, pick) in [("chain", 0), ("points", 1), ("com", 2)] {
             let _ = write!(s, "],\"{key}\":[");
             for (i, p) in self.poses.iter().enumerate() {
@@ -341,6 +357,20 @@ mod tests {
 
     #[test]
     fn the_animation_embeds_one_frame_per_pose() {
+        let mut m = swing();
+        // Frames closer than a hundredth of a second keep their own times.
+        m.time = (0..=10).map(|i| i as f64 * 0.0015).collect();
+        let times = m.frames_json(&m.view(400.0));
+        let times: Vec<f64> = times["{\"t\":[".len()..]
+            .split(']')
+            .next()
+            .unwrap()
+            .split(',')
+            .map(|x| x.parse().unwrap())
+            .collect();
+        assert_eq!(times.len(), 11);
+        assert!(times.windows(2).all(|w| w[1] > w[0]), "{times:?}");
+        assert_eq!(times[3], 0.0045);
         let m = swing();
         let a = m.animation(400.0);
         let json = a

@@ -89,6 +89,30 @@ pub fn label(v: f64, step: f64) -> String {
     format!("{v:.decimals$}")
 }
 
+/// The labels of one axis's ticks, all in one notation: scientific when the
+/// largest tick is very large or very small (with the mantissa digits the
+/// step needs), else as many decimals as the step needs. A tiny step on a
+/// large offset, which scientific notation could not tell apart, gets
+/// decimals.
+pub fn labels(ticks: &[f64], step: f64) -> Vec<String> {
+    let scale = ticks.iter().fold(step.abs(), |m, t| m.max(t.abs()));
+    let decimals = (-step.abs().log10().floor()).max(0.0) as usize;
+    let digits = (scale.log10().floor() - step.abs().log10().floor()).max(0.0) as usize;
+    let scientific = !(1e-3..1e5).contains(&scale) && digits <= 6;
+    ticks
+        .iter()
+        .map(|&v| {
+            if v == 0.0 {
+                "0".to_string()
+            } else if scientific {
+                format!("{v:.digits$e}")
+            } else {
+                format!("{v:.decimals$}")
+            }
+        })
+        .collect()
+}
+
 /// A number for tables and captions: 4 significant digits.
 pub fn number(v: f64) -> String {
     if !v.is_finite() {
@@ -148,6 +172,26 @@ mod tests {
         assert_eq!(a.map(0.0, 50.0, 450.0), 50.0);
         assert_eq!(a.map(10.0, 50.0, 450.0), 450.0);
         assert_eq!(a.map(5.0, 300.0, 100.0), 200.0);
+    }
+
+    #[test]
+    fn an_axis_labels_its_ticks_in_one_notation() {
+        let a = Axis::covering(-1e6, 1e6, 4);
+        assert_eq!(
+            labels(&a.ticks, a.step),
+            ["-1.0e6", "-5.0e5", "0", "5.0e5", "1.0e6"]
+        );
+        let b = Axis::covering(0.0, 0.0012, 5);
+        assert_eq!(
+            labels(&b.ticks, b.step),
+            ["0", "0.0005", "0.0010", "0.0015"]
+        );
+        // A tiny span on a large offset stays readable.
+        let c = Axis::covering(1e6, 1e6 + 1e-3, 2);
+        let l = labels(&c.ticks, c.step);
+        let mut distinct = l.clone();
+        distinct.dedup();
+        assert_eq!(distinct.len(), l.len(), "{l:?}");
     }
 
     #[test]
