@@ -97,7 +97,7 @@ pub fn duration(seconds: f64) -> String {
     let s = seconds.max(0.0);
     if s < 59.95 {
         format!("{s:.1} s")
-    } else if s < 3600.0 {
+    } else if s < 3599.5 {
         let whole = s.round() as u64;
         format!("{} min {:02} s", whole / 60, whole % 60)
     } else {
@@ -481,6 +481,7 @@ mod tests {
         assert_eq!(duration(59.96), "1 min 00 s");
         assert_eq!(duration(408.0), "6 min 48 s");
         assert_eq!(duration(3725.0), "1 h 02 min");
+        assert_eq!(duration(3599.6), "1 h 00 min");
     }
 
     #[test]
