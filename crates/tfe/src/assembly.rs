@@ -391,22 +391,41 @@ fn scatter_point_hessian(
     let nx = 3 * nd;
     let nl = 4 * nd;
     let wx = [&w.q, &w.v, &w.a];
+    // Per coordinate pair, the 3×3 block of hx in (q, v, a) is carried to the
+    // 4×4 block of the interval's unknowns as Wᵀ H W: H W first (3×4), then
+    // Wᵀ of that. Blocks that vanish (the (v, a) and (a, a) parts of an
+    // inverse dynamics linear in a, uncoupled coordinates) are skipped.
     for m in 0..nd {
-        for s in 0..4 {
-            let r = local_index(nd, m, s);
-            for pp in 0..nd {
+        for pp in 0..nd {
+            let mut blk = [0.0; 9];
+            let mut any = false;
+            for x in 0..3 {
+                for y in 0..3 {
+                    let v = hx[(x * nd + m) * nx + y * nd + pp];
+                    blk[x * 3 + y] = v;
+                    any |= v != 0.0;
+                }
+            }
+            if !any {
+                continue;
+            }
+            let mut hw = [0.0; 12];
+            for x in 0..3 {
+                for t in 0..4 {
+                    hw[x * 4 + t] = blk[x * 3] * wx[0][t]
+                        + blk[x * 3 + 1] * wx[1][t]
+                        + blk[x * 3 + 2] * wx[2][t];
+                }
+            }
+            for s in 0..4 {
+                let r = local_index(nd, m, s);
                 for t in 0..4 {
                     let c = local_index(nd, pp, t);
                     if c > r {
                         continue;
                     }
-                    let mut sum = 0.0;
-                    for (x, wxs) in wx.iter().enumerate() {
-                        for (y, wyt) in wx.iter().enumerate() {
-                            sum += wxs[s] * wyt[t] * hx[(x * nd + m) * nx + y * nd + pp];
-                        }
-                    }
-                    values[slots[r * nl + c]] += sum;
+                    values[slots[r * nl + c]] +=
+                        wx[0][s] * hw[t] + wx[1][s] * hw[4 + t] + wx[2][s] * hw[8 + t];
                 }
             }
         }

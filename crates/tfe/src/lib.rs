@@ -38,4 +38,4 @@ pub use problem::{
     CollocationConstraint, LinearRow, ProblemBuilder, ProblemError, Restriction, StationConstraint,
 };
 pub use regrid::regrid;
-pub use transcription::Transcription;
+pub use transcription::{default_threads, Transcription};

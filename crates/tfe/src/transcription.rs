@@ -322,7 +322,7 @@ impl<D: Dynamics> Transcription<D> {
             hess_slots,
             hess_cost,
             point_hessians: std::sync::Mutex::new(Vec::new()),
-            threads: std::thread::available_parallelism().map_or(1, |n| n.get()),
+            threads: default_threads(),
             initial: vec![0.0; n],
             fixed_names,
         };
@@ -330,7 +330,8 @@ impl<D: Dynamics> Transcription<D> {
         Ok(t)
     }
 
-    /// Limits the threads that evaluate the collocation points (at least 1).
+    /// Sets the threads that evaluate the collocation points (at least 1;
+    /// the default is [`default_threads`]).
     /// The values do not depend on it: each is computed by one thread.
     pub fn set_threads(&mut self, threads: usize) {
         self.threads = threads.max(1);
@@ -558,4 +559,19 @@ pub(crate) fn controls(g: &Grid, z: &[f64], k: usize, s: f64, c: &mut [f64]) {
     for (ci, out) in c.iter_mut().enumerate() {
         *out = (1.0 - s) * z[g.c(k, ci)] + s * z[g.c(k + 1, ci)];
     }
+}
+
+/// The threads a new transcription evaluates its collocation points on: 1,
+/// or `OPTCON_EVAL_THREADS`. On this project's 2-core machine a second
+/// thread never paid: Ipopt's own work (MUMPS, reference BLAS) is serial and
+/// waits for the callbacks either way, and starting threads per call cost
+/// more than it saved below N_t = 2048 (the sagittal arm at N_t = 512: 0.29 s
+/// against 0.24 s, callbacks 23.6 % against 17.9 % of the solve; at 8192 the
+/// callbacks took 1.37 s against 1.40 s, the gait's 4.25 s against 4.33 s).
+pub fn default_threads() -> usize {
+    std::env::var("OPTCON_EVAL_THREADS")
+        .ok()
+        .and_then(|v| v.trim().parse::<usize>().ok())
+        .unwrap_or(1)
+        .max(1)
 }
