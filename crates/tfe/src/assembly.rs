@@ -417,15 +417,14 @@ fn scatter_point_hessian(
                         + blk[x * 3 + 2] * wx[2][t];
                 }
             }
-            for s in 0..4 {
+            for (s, ((wq, wv), wa)) in w.q.iter().zip(&w.v).zip(&w.a).enumerate() {
                 let r = local_index(nd, m, s);
                 for t in 0..4 {
                     let c = local_index(nd, pp, t);
                     if c > r {
                         continue;
                     }
-                    values[slots[r * nl + c]] +=
-                        wx[0][s] * hw[t] + wx[1][s] * hw[4 + t] + wx[2][s] * hw[8 + t];
+                    values[slots[r * nl + c]] += wq * hw[t] + wv * hw[4 + t] + wa * hw[8 + t];
                 }
             }
         }
