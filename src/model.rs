@@ -99,6 +99,11 @@ impl PointStation {
 }
 
 impl tfe::StationFunction for PointStation {
+    /// A position: q alone.
+    fn uses_rates(&self) -> bool {
+        false
+    }
+
     fn n_outputs(&self) -> usize {
         self.components.len()
     }
@@ -263,20 +268,7 @@ pub fn transcribe_weighted(
     }
     let chain = &model.chain;
     for pc in &spec.point_constraints {
-        let (mut lower, mut upper) = (pc.lower.clone(), pc.upper.clone());
-        if pc.about_start {
-            let (q0, v0) = start_state(spec, chain.n_dof()).ok_or_else(|| {
-                tfe::ProblemError::Invalid(format!(
-                    "{}: a band about the start position needs the whole start state prescribed",
-                    pc.name
-                ))
-            })?;
-            let (p0, _) = chain.point_state(pc.point, &q0, &v0);
-            for (k, &c) in pc.components.iter().enumerate() {
-                lower[k] += p0[c];
-                upper[k] += p0[c];
-            }
-        }
+        let (lower, upper) = band_bounds(model, spec, pc)?;
         let point_name = &chain.points[pc.point].name;
         let label = pc
             .components
@@ -315,4 +307,30 @@ pub fn transcribe_weighted(
         })?;
     }
     Ok(b.build()?)
+}
+
+/// A point band's bounds in absolute coordinates (m), per component: a band
+/// about the start position is moved to the point's place in the
+/// prescribed start state.
+pub fn band_bounds(
+    model: &ModelFile,
+    spec: &ProblemSpec,
+    pc: &mechanics::file::PointConstraint,
+) -> Result<(Vec<f64>, Vec<f64>), tfe::ProblemError> {
+    let chain = &model.chain;
+    let (mut lower, mut upper) = (pc.lower.clone(), pc.upper.clone());
+    if pc.about_start {
+        let (q0, v0) = start_state(spec, chain.n_dof()).ok_or_else(|| {
+            tfe::ProblemError::Invalid(format!(
+                "{}: a band about the start position needs the whole start state prescribed",
+                pc.name
+            ))
+        })?;
+        let (p0, _) = chain.point_state(pc.point, &q0, &v0);
+        for (k, &c) in pc.components.iter().enumerate() {
+            lower[k] += p0[c];
+            upper[k] += p0[c];
+        }
+    }
+    Ok((lower, upper))
 }

@@ -13,7 +13,8 @@ both solve the same problem from the same start, is data only: the
 problem sizes, the chain (segments, masses, inertias, the angle map,
 gravity, point masses and forces), the action matrix E_c, the variable
 bounds (prescribed values and restrictions), the general linear rows, the
-initial guess and Ipopt's options.
+point bands (a named point's coordinates within bounds at stations), the
+initial guess and Ipopt's options. Reaction bounds are not transcribed.
 
 Form: the inverse dynamics are one SX function, the residual at each Gauss
 point a mapped SX function over the intervals, the costs a mapped SX
@@ -75,9 +76,8 @@ def bound(x, missing):
     return missing if x is None else float(x)
 
 
-def inverse_dynamics(chain, nd):
-    """ID(q, v, a) = M(q) a + f(q, v) - p(q) of the planar chain, by virtual power."""
-    q, v, a = (ca.SX.sym(n, nd) for n in ("q", "v", "a"))
+def kinematics(chain, nd, q):
+    """The segment angles at q and the position of a point fixed on a segment."""
     segs = chain["segments"]
     ns = len(segs)
     amap = np.array(chain["angle_map"], dtype=float).reshape(ns, nd)
@@ -90,6 +90,15 @@ def inverse_dynamics(chain, nd):
         e = ca.vertcat(ca.cos(theta[segment]), ca.sin(theta[segment]))
         n = ca.vertcat(-ca.sin(theta[segment]), ca.cos(theta[segment]))
         return joints[segment] + local[0] * e + local[1] * n
+
+    return amap, position
+
+
+def inverse_dynamics(chain, nd):
+    """ID(q, v, a) = M(q) a + f(q, v) - p(q) of the planar chain, by virtual power."""
+    q, v, a = (ca.SX.sym(n, nd) for n in ("q", "v", "a"))
+    segs = chain["segments"]
+    amap, position = kinematics(chain, nd, q)
 
     gravity = ca.DM(chain["gravity"])
     out = ca.SX.zeros(nd)
@@ -173,10 +182,29 @@ def build(p):
                 ri.append(r)
                 ci.append(idx)
                 vals.append(coef)
-        A = ca.DM(ca.Sparsity.triplet(len(rows), n, ri, ci), vals)
+        # DM.triplet pairs each value with its (row, column); a Sparsity
+        # built from unsorted triplets would take the values in its own
+        # column-major order instead.
+        A = ca.DM.triplet(ri, ci, ca.DM(vals), len(rows), n)
         g.append(ca.mtimes(A, z))
         lbg.append(np.array([bound(r["lower"], -np.inf) for r in rows]))
         ubg.append(np.array([bound(r["upper"], np.inf) for r in rows]))
+
+    # Point bands: a point's coordinates within bounds at stations, the
+    # station's q being rows 0, 2, 4, ... of its column of Q.
+    for band in p.get("point_bands", []):
+        qs = ca.SX.sym("q", nd)
+        _, position = kinematics(p["chain"], nd, qs)
+        pos = position(band["segment"], band["local"])
+        rows_fn = ca.Function("band", [qs], [ca.vertcat(*[pos[c] for c in band["components"]])])
+        stations = band["stations"]
+        if not stations:
+            continue
+        values = rows_fn.map(len(stations))(Qm[0::2, stations])
+        g.append(ca.vec(values))
+        k = len(stations)
+        lbg.append(np.tile(np.array([bound(x, -np.inf) for x in band["lower"]]), k))
+        ubg.append(np.tile(np.array([bound(x, np.inf) for x in band["upper"]]), k))
 
     # The five costs, exactly (thesis Eqs. 2.21-2.27).
     f = 0

@@ -542,7 +542,11 @@ fn run(args: Args) -> Result<()> {
                             *sum += s.run.build_s + s.run.wall_s;
                             let so_far = args.continuation.then_some(*sum);
                             bar.show(&format!("{label} (peer)"));
-                            let raced = race.run(&s, so_far, &tol);
+                            let spec = match variant {
+                                Some(v) => model.problem.with_variant(v),
+                                None => model.problem.clone(),
+                            };
+                            let raced = race.run(&s, model, &spec, so_far, &tol);
                             bar.clear();
                             match raced {
                                 Ok(r) => {

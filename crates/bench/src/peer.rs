@@ -70,11 +70,27 @@ pub fn install() -> Result<()> {
 /// [`optcon::solve_case_from`] restores after a warm start.
 pub fn problem_file(
     p: &Transcription<ModelDynamics>,
+    model: &mechanics::ModelFile,
+    spec: &mechanics::file::ProblemSpec,
     ipopt_options: &[(String, nlp::NativeValue)],
     form: &str,
 ) -> Result<serde_json::Value> {
-    if p.n_station_constraints() > 0 || p.n_collocation_constraints() > 0 {
-        bail!("the peer does not transcribe point bands or reaction bounds");
+    if p.n_collocation_constraints() > 0 {
+        bail!("the peer does not transcribe reaction bounds");
+    }
+    // Point bands: a named point's coordinates held within bounds at stations.
+    let mut bands = Vec::new();
+    for pc in &spec.point_constraints {
+        let (lower, upper) = optcon::model::band_bounds(model, spec, pc)?;
+        let at = &model.chain.points[pc.point].at;
+        bands.push(json!({
+            "segment": at.segment,
+            "local": at.local,
+            "components": pc.components,
+            "stations": pc.at.stations(p.grid().nt),
+            "lower": lower,
+            "upper": upper,
+        }));
     }
     let g = p.grid();
     let d = p.dynamics();
@@ -137,6 +153,7 @@ pub fn problem_file(
         "x_lower": lower,
         "x_upper": upper,
         "linear_rows": rows,
+        "point_bands": bands,
         "initial": p.initial(),
         "ipopt_options": options,
         "form": form,
@@ -315,6 +332,8 @@ impl Race {
     pub fn run(
         &self,
         s: &optcon::Solved,
+        model: &mechanics::ModelFile,
+        spec: &mechanics::file::ProblemSpec,
         cumulative: Option<f64>,
         tol: &optcon::compare::Tolerances,
     ) -> Result<PeerRun> {
@@ -328,7 +347,7 @@ impl Race {
                 }
             }
         }
-        let file = problem_file(&s.problem, &options, &self.form)?;
+        let file = problem_file(&s.problem, model, spec, &options, &self.form)?;
         let reply = solve(&file, &self.dir)?;
         let r = &s.run;
         let nq = r.Q.len();

@@ -1,7 +1,8 @@
 //! The CasADi peer builds the transcription on its own, from the model's
 //! data, so agreeing with it checks our dynamics, costs and bounds against
 //! an independent implementation. This test races it on every model it
-//! takes, on a small grid, and checks the `peer` fields of `--json`.
+//! takes (all but the reaction bounds of the jump's ground variants), on a
+//! small grid (N_t = 16), and checks the `peer` fields of `--json`.
 #![cfg(feature = "ipopt")]
 
 use std::collections::BTreeSet;
@@ -13,10 +14,12 @@ fn casadi_peer_agrees_with_ipopt_on_every_model_it_takes() {
         .args([
             "--backend",
             "ipopt",
+            // At N_t = 8 the jump's two builds reach different local optima
+            // (0.6 % apart); from 16 on they agree to 1e-12.
             "--nt",
-            "8",
+            "16",
             "--nk",
-            "9",
+            "17",
             "--no-variants",
             "--peer",
             "casadi",
@@ -41,17 +44,14 @@ fn casadi_peer_agrees_with_ipopt_on_every_model_it_takes() {
         "arm_horizontal_small",
         "arm_sagittal",
         "arm_sagittal_muscles",
+        "gait",
+        "gait_consistent",
+        "high_jump",
+        "weightlifting",
     ] {
         assert!(models.contains(m), "{m} not raced: {models:?}");
     }
-    // The gait's point bands are not transcribed by the peer: said, not hidden.
-    let skipped = v["peer_skipped"].as_array().unwrap();
-    assert!(
-        skipped
-            .iter()
-            .any(|s| s.as_str().unwrap().starts_with("gait_consistent")),
-        "{skipped:?}"
-    );
+    assert_eq!(v["peer_skipped"], serde_json::json!([]));
     for r in races {
         for key in [
             "peer",
@@ -102,4 +102,48 @@ fn casadi_peer_agrees_with_ipopt_on_every_model_it_takes() {
             assert_eq!(nnz, ours["jac_nnz"].as_u64().unwrap(), "{case}");
         }
     }
+}
+
+/// The jump's ground-reaction variants bound a reaction at every
+/// collocation point, which the peer does not transcribe: said, not hidden.
+#[test]
+fn the_peer_says_which_problems_it_does_not_take() {
+    let path = std::env::temp_dir().join(format!("bench-peer-skip-{}.json", std::process::id()));
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_bench"))
+        .args([
+            "--backend",
+            "ipopt",
+            "--model",
+            "high_jump",
+            "--nt",
+            "8",
+            "--nk",
+            "9",
+            "--peer",
+            "casadi",
+            "--json",
+        ])
+        .arg(&path)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();
+    let _ = std::fs::remove_file(&path);
+    let skipped: Vec<&str> = v["peer_skipped"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s.as_str().unwrap())
+        .collect();
+    // grf and T0.4_grf; the base problem and T0.4 are raced.
+    assert_eq!(skipped.len(), 2, "{skipped:?}");
+    assert!(
+        skipped.iter().all(|s| s.contains("reaction bounds")),
+        "{skipped:?}"
+    );
+    assert_eq!(v["peer"].as_array().unwrap().len(), 2);
 }

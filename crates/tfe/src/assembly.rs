@@ -244,9 +244,11 @@ impl<D: Dynamics> Nlp for Transcription<D> {
             self.station_state(z, j, &mut l);
             let jac = &mut station_jac[..n * n2];
             f.jacobian(&l.q, &l.v, jac)?;
-            // Station unknowns are interleaved (q1, q̇1, q2, …); the function's columns are (q…, v…).
+            // Station unknowns are interleaved (q1, q̇1, q2, …); the function's
+            // columns are (q…, v…); a function of q alone has no rate entries.
+            let step = if f.uses_rates() { 1 } else { 2 };
             for k in 0..n {
-                for loc in 0..n2 {
+                for loc in (0..n2).step_by(step) {
                     let (m, rate) = (loc / 2, loc % 2 == 1);
                     values[pos] = jac[k * n2 + if rate { nd + m } else { m }];
                     pos += 1;

@@ -44,6 +44,12 @@ pub trait StationFunction {
     fn n_outputs(&self) -> usize;
     /// A name for output `k`, for diagnostics (`"toe x"`).
     fn output_name(&self, k: usize) -> String;
+    /// Whether `g` depends on the rates v at all; a function of q alone (a
+    /// point's position) answers `false`, and its rows then have no
+    /// Jacobian entries for the rates.
+    fn uses_rates(&self) -> bool {
+        true
+    }
     /// `g(q, v)` into `out`.
     fn eval(&self, q: &[f64], v: &[f64], out: &mut [f64]) -> Result<(), EvalError>;
     /// `∂g/∂(q, v)` into `out` (n_outputs × 2N_d, row-major, columns q then v).

@@ -243,8 +243,11 @@ impl<D: Dynamics> Transcription<D> {
         }
         let mut row = n_eq + merged_rows.len();
         for &(ci, j) in &station_rows {
-            for _ in 0..b.station_constraints[ci].function.n_outputs() {
-                for m in 0..2 * nd {
+            let f = &b.station_constraints[ci].function;
+            // Unknowns interleaved (q1, q̇1, q2, …): the rates are the odd ones.
+            let step = if f.uses_rates() { 1 } else { 2 };
+            for _ in 0..f.n_outputs() {
+                for m in (0..2 * nd).step_by(step) {
                     jac.push((row, g.q(j, 0, Kind::Value) + m));
                 }
                 row += 1;
