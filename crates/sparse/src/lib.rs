@@ -163,7 +163,8 @@ impl Kind {
 /// Solves `K x = b` by the factorisation plus iterative refinement against
 /// the exact matrix `K` (values in pattern order, `exact`), which recovers
 /// the accuracy lost to regularisation. `x` receives the solution; returns
-/// the final residual's max norm.
+/// the final residual's max norm. Allocates its scratch vectors; a caller
+/// that solves many times keeps a [`Refinement`] instead.
 pub fn refine(
     pattern: &Pattern,
     exact: &[f64],
@@ -172,27 +173,55 @@ pub fn refine(
     x: &mut [f64],
     max_steps: usize,
 ) -> f64 {
-    x.copy_from_slice(b);
-    factor.solve(x);
-    let mut r = vec![0.0; b.len()];
-    let mut norm = residual(pattern, exact, x, b, &mut r);
-    let target = 1e-14 * (1.0 + b.iter().fold(0.0f64, |m, v| m.max(v.abs())));
-    for _ in 0..max_steps {
-        if norm <= target {
-            break;
+    Refinement::default().refine(pattern, exact, factor, b, x, max_steps)
+}
+
+/// The scratch vectors of [`refine`], kept between solves so that the
+/// refinement allocates nothing once they have grown to the system's size.
+#[derive(Debug, Clone, Default)]
+pub struct Refinement {
+    r: Vec<f64>,
+    trial: Vec<f64>,
+    r2: Vec<f64>,
+}
+
+impl Refinement {
+    /// [`refine`] with these scratch vectors.
+    pub fn refine(
+        &mut self,
+        pattern: &Pattern,
+        exact: &[f64],
+        factor: &dyn Factor,
+        b: &[f64],
+        x: &mut [f64],
+        max_steps: usize,
+    ) -> f64 {
+        let n = b.len();
+        for v in [&mut self.r, &mut self.trial, &mut self.r2] {
+            v.resize(n, 0.0);
         }
-        factor.solve(&mut r);
-        let trial: Vec<f64> = x.iter().zip(&r).map(|(a, d)| a + d).collect();
-        let mut r2 = vec![0.0; b.len()];
-        let norm2 = residual(pattern, exact, &trial, b, &mut r2);
-        if norm2 >= norm {
-            break;
+        x.copy_from_slice(b);
+        factor.solve(x);
+        let mut norm = residual(pattern, exact, x, b, &mut self.r);
+        let target = 1e-14 * (1.0 + b.iter().fold(0.0f64, |m, v| m.max(v.abs())));
+        for _ in 0..max_steps {
+            if norm <= target {
+                break;
+            }
+            factor.solve(&mut self.r);
+            for ((t, a), d) in self.trial.iter_mut().zip(x.iter()).zip(&self.r) {
+                *t = a + d;
+            }
+            let norm2 = residual(pattern, exact, &self.trial, b, &mut self.r2);
+            if norm2 >= norm {
+                break;
+            }
+            x.copy_from_slice(&self.trial);
+            std::mem::swap(&mut self.r, &mut self.r2);
+            norm = norm2;
         }
-        x.copy_from_slice(&trial);
-        r = r2;
-        norm = norm2;
+        norm
     }
-    norm
 }
 
 /// `r = b − K x`; returns `‖r‖∞`.

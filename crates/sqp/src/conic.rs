@@ -57,17 +57,10 @@ pub(crate) fn solve(kkt: &Kkt, qp: &QpProblem, tol: f64, max_iter: usize) -> QpR
     p_colptr.resize(nx + 1, *colptr.last().unwrap_or(&0));
     let p = CscMatrix::new(nx, nx, p_colptr, rowval, nzval);
 
-    // The augmented gradient (see qp::solve).
+    // The augmented gradient (see Kkt::augmented_gradient).
     let mut q = vec![0.0; nx];
-    q[..n].copy_from_slice(qp.grad);
+    q[..n].copy_from_slice(&kkt.augmented_gradient(qp.grad, qp.c, qp.r_lo, qp.r_up));
     let equality = |i: usize| qp.r_lo[i] == qp.r_up[i];
-    if kkt.rho > 0.0 {
-        for &(i, j, v) in &jac {
-            if equality(i) {
-                q[j] += kkt.rho * v * (qp.c[i] - qp.r_lo[i]);
-            }
-        }
-    }
     if let Some(nu) = elastic {
         q[n..].fill(nu);
     }
@@ -188,11 +181,7 @@ pub(crate) fn solve(kkt: &Kkt, qp: &QpProblem, tol: f64, max_iter: usize) -> QpR
     for &(i, j, v) in &jac {
         jd[i] += v * d[j];
     }
-    if kkt.rho > 0.0 {
-        for i in (0..m).filter(|&i| equality(i)) {
-            lambda[i] += kkt.rho * (jd[i] + qp.c[i] - qp.r_lo[i]);
-        }
-    }
+    kkt.plain_multipliers(&jd, qp.c, qp.r_lo, qp.r_up, &mut lambda);
     QpResult {
         d,
         lambda,

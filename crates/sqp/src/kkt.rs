@@ -45,6 +45,8 @@ pub(crate) struct Kkt {
     factor: Box<dyn Factor>,
     /// Time spent in numeric factorisations and solves.
     pub time: Duration,
+    /// Scratch vectors of the refinement, kept between solves.
+    refinement: sparse::Refinement,
     pub factorizations: usize,
 }
 
@@ -132,6 +134,7 @@ impl Kkt {
             pattern,
             factor,
             time: Duration::ZERO,
+            refinement: sparse::Refinement::default(),
             factorizations: 0,
         })
     }
@@ -234,11 +237,60 @@ impl Kkt {
         self.factor.regularised()
     }
 
+    /// The gradient of the augmented QP. The base holds `B + ρ J_Eᵀ J_E`, so
+    /// the gradient gains `ρ J_Eᵀ (c_E − b_E)`: the objective then differs
+    /// from the plain QP's by `½ρ‖J_E d + c_E − b_E‖²`, which vanishes with
+    /// its gradient on the linearised equalities, and the solution is the
+    /// plain QP's. Equality rows are those with `r_lo = r_up`.
+    pub fn augmented_gradient(
+        &self,
+        grad: &[f64],
+        c: &[f64],
+        r_lo: &[f64],
+        r_up: &[f64],
+    ) -> Vec<f64> {
+        let (n, m) = (self.n, self.m);
+        let mut out = grad.to_vec();
+        if self.rho > 0.0 {
+            let mut v = vec![0.0; n + m];
+            for i in (0..m).filter(|&i| r_lo[i] == r_up[i]) {
+                v[n + i] = self.rho * (c[i] - r_lo[i]);
+            }
+            let mut prod = vec![0.0; n + m];
+            self.base_product(&v, &mut prod);
+            for (o, p) in out.iter_mut().zip(&prod[..n]) {
+                *o += p;
+            }
+        }
+        out
+    }
+
+    /// The plain QP's multipliers from the augmented one's: its stationarity
+    /// has `B d + g`, the augmented one `B d + g + ρ J_Eᵀ(J_E d + c_E − b_E)`,
+    /// so `λ_E` gains `ρ` times the equality rows' residual (which the QP
+    /// leaves at its tolerance and ρ would otherwise magnify into the NLP's
+    /// dual infeasibility). `jd` is `J d`.
+    pub fn plain_multipliers(
+        &self,
+        jd: &[f64],
+        c: &[f64],
+        r_lo: &[f64],
+        r_up: &[f64],
+        lambda: &mut [f64],
+    ) {
+        if self.rho > 0.0 {
+            for i in (0..self.m).filter(|&i| r_lo[i] == r_up[i]) {
+                lambda[i] += self.rho * (jd[i] + c[i] - r_lo[i]);
+            }
+        }
+    }
+
     /// Solves with the last factorisation, refined against the matrix without
     /// static regularisation.
     pub fn solve(&mut self, rhs: &[f64], x: &mut [f64]) {
         let start = Instant::now();
-        sparse::refine(&self.pattern, &self.exact, self.factor.as_ref(), rhs, x, 10);
+        self.refinement
+            .refine(&self.pattern, &self.exact, self.factor.as_ref(), rhs, x, 10);
         self.time += start.elapsed();
     }
 }

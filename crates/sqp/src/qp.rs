@@ -125,24 +125,8 @@ pub(crate) fn solve(kkt: &mut Kkt, qp: &QpProblem, tol: f64, max_iter: usize) ->
             }
         }
     }
-    // The base holds B + ρ J_Eᵀ J_E; the gradient gains ρ J_Eᵀ (c_E − b_E), so
-    // that the objective differs from the plain QP's by ½ρ‖J_E d + c_E − b_E‖²,
-    // which vanishes with its gradient on the linearised equalities: the
-    // solution and multipliers are the plain QP's.
-    let mut grad = qp.grad.to_vec();
-    if kkt.rho > 0.0 {
-        let mut v = vec![0.0; n + m];
-        for i in 0..m {
-            if qp.r_lo[i] == qp.r_up[i] {
-                v[n + i] = kkt.rho * (qp.c[i] - b[i]);
-            }
-        }
-        let mut out = vec![0.0; n + m];
-        kkt.base_product(&v, &mut out);
-        for j in 0..n {
-            grad[j] += out[j];
-        }
-    }
+    // The base holds B + ρ J_Eᵀ J_E (see Kkt::augmented_gradient).
+    let grad = kkt.augmented_gradient(qp.grad, qp.c, qp.r_lo, qp.r_up);
     let total = n + aux.len();
     let fixed: Vec<bool> = (0..total).map(|j| j < n && kkt.is_fixed(j)).collect();
     let has_lo: Vec<bool> = (0..total).map(|j| !fixed[j] && lo[j].is_finite()).collect();
@@ -553,17 +537,8 @@ pub(crate) fn solve(kkt: &mut Kkt, qp: &QpProblem, tol: f64, max_iter: usize) ->
         zu = best.4;
         prod = best.5;
     }
-    // The multipliers of the plain QP: its stationarity has B d + g, the
-    // augmented one B d + g + ρ J_Eᵀ(J_E d + c_E − b_E), so λ_E gains ρ times
-    // the equality rows' residual (which the QP leaves at its tolerance and
-    // ρ would otherwise magnify into the NLP's dual infeasibility).
-    if kkt.rho > 0.0 {
-        for i in 0..m {
-            if qp.r_lo[i] == qp.r_up[i] {
-                lambda[i] += kkt.rho * (prod[n + i] + qp.c[i] - b[i]);
-            }
-        }
-    }
+    // The multipliers of the plain QP (see Kkt::plain_multipliers).
+    kkt.plain_multipliers(&prod[n..], qp.c, qp.r_lo, qp.r_up, &mut lambda);
     if failure.is_none() && !y.iter().chain(&lambda).all(|v| v.is_finite()) {
         failure = Some("the QP solution is not finite".into());
     }
