@@ -393,42 +393,121 @@ fn scatter_point_hessian(
     let nx = 3 * nd;
     let nl = 4 * nd;
     let wx = [&w.q, &w.v, &w.a];
-    // Per coordinate pair, the 3×3 block of hx in (q, v, a) is carried to the
-    // 4×4 block of the interval's unknowns as Wᵀ H W: H W first (3×4), then
-    // Wᵀ of that. Blocks that vanish (the (v, a) and (a, a) parts of an
-    // inverse dynamics linear in a, uncoupled coordinates) are skipped.
+    // The weight products W_X[s] W_Y[t], once per point; the sums below run
+    // over (X, Y) in the same order as term by term, so the values are the
+    // same to the last bit, and the (X, Y) blocks of hx that vanish (the
+    // (v, a) and (a, a) parts of an inverse dynamics linear in a) are skipped.
+    let mut k = [[0.0; 9]; 16];
+    for s in 0..4 {
+        for t in 0..4 {
+            for x in 0..3 {
+                for y in 0..3 {
+                    k[s * 4 + t][x * 3 + y] = wx[x][s] * wx[y][t];
+                }
+            }
+        }
+    }
     for m in 0..nd {
         for pp in 0..nd {
             let mut blk = [0.0; 9];
+            let mut used = [false; 9];
             let mut any = false;
             for x in 0..3 {
                 for y in 0..3 {
                     let v = hx[(x * nd + m) * nx + y * nd + pp];
                     blk[x * 3 + y] = v;
+                    used[x * 3 + y] = v != 0.0;
                     any |= v != 0.0;
                 }
             }
             if !any {
                 continue;
             }
-            let mut hw = [0.0; 12];
-            for x in 0..3 {
-                for t in 0..4 {
-                    hw[x * 4 + t] = blk[x * 3] * wx[0][t]
-                        + blk[x * 3 + 1] * wx[1][t]
-                        + blk[x * 3 + 2] * wx[2][t];
-                }
-            }
-            for (s, ((wq, wv), wa)) in w.q.iter().zip(&w.v).zip(&w.a).enumerate() {
+            for s in 0..4 {
                 let r = local_index(nd, m, s);
                 for t in 0..4 {
                     let c = local_index(nd, pp, t);
                     if c > r {
                         continue;
                     }
-                    values[slots[r * nl + c]] += wq * hw[t] + wv * hw[4 + t] + wa * hw[8 + t];
+                    let kst = &k[s * 4 + t];
+                    let mut sum = 0.0;
+                    for e in 0..9 {
+                        if used[e] {
+                            sum += kst[e] * blk[e];
+                        }
+                    }
+                    values[slots[r * nl + c]] += sum;
                 }
             }
+        }
+    }
+}
+
+#[cfg(test)]
+mod scatter_check {
+    use super::*;
+
+    /// The defining sum, term by term.
+    fn term_by_term(nd: usize, hx: &[f64], w: &StateWeights, slots: &[usize], values: &mut [f64]) {
+        let nx = 3 * nd;
+        let nl = 4 * nd;
+        let wx = [&w.q, &w.v, &w.a];
+        for m in 0..nd {
+            for s in 0..4 {
+                let r = local_index(nd, m, s);
+                for pp in 0..nd {
+                    for t in 0..4 {
+                        let c = local_index(nd, pp, t);
+                        if c > r {
+                            continue;
+                        }
+                        let mut sum = 0.0;
+                        for (x, wxs) in wx.iter().enumerate() {
+                            for (y, wyt) in wx.iter().enumerate() {
+                                sum += wxs[s] * wyt[t] * hx[(x * nd + m) * nx + y * nd + pp];
+                            }
+                        }
+                        values[slots[r * nl + c]] += sum;
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_point_hessian_scatter_is_the_term_by_term_sum_to_the_bit() {
+        for nd in [1usize, 2, 4] {
+            let (nx, nl) = (3 * nd, 4 * nd);
+            let mut seed = 12345u64;
+            let mut rnd = || {
+                seed = seed
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                ((seed >> 11) as f64 / (1u64 << 53) as f64) - 0.5
+            };
+            let mut hx = vec![0.0; nx * nx];
+            for r in 0..nx {
+                for c in 0..=r {
+                    // Zero (v, a) and (a, a) blocks, as an inverse dynamics has.
+                    let v = if r >= 2 * nd && c >= nd { 0.0 } else { rnd() };
+                    hx[r * nx + c] = v;
+                    hx[c * nx + r] = v;
+                }
+            }
+            let mut w4 = || [rnd(), rnd(), rnd(), rnd()];
+            let w = StateWeights {
+                q: w4(),
+                v: w4(),
+                a: w4().map(|x| 1e6 * x),
+                jerk: [0.0; 4],
+            };
+            let slots: Vec<usize> = (0..nl * nl).collect();
+            let (mut a, mut b) = (vec![0.0; nl * nl], vec![0.0; nl * nl]);
+            scatter_point_hessian(nd, &hx, &w, &slots, &mut a);
+            term_by_term(nd, &hx, &w, &slots, &mut b);
+            assert_eq!(a, b, "nd = {nd}");
+            assert!(a.iter().any(|x| *x != 0.0));
         }
     }
 }
