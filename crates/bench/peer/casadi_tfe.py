@@ -14,7 +14,8 @@ problem sizes, the chain (segments, masses, inertias, the angle map,
 gravity, point masses and forces), the action matrix E_c, the variable
 bounds (prescribed values and restrictions), the general linear rows, the
 point bands (a named point's coordinates within bounds at stations), the
-initial guess and Ipopt's options. Reaction bounds are not transcribed.
+reaction bounds (a component of a joint's reaction within bounds at every
+Gauss point), the initial guess and Ipopt's options.
 
 Form: the inverse dynamics are one SX function, the residual at each Gauss
 point a mapped SX function over the intervals, the costs a mapped SX
@@ -120,6 +121,30 @@ def inverse_dynamics(chain, nd):
     return ca.Function("inverse_dynamics", [q, v, a], [ca.simplify(out)])
 
 
+def joint_reaction(chain, nd, segment):
+    """The force the proximal joint of `segment` exerts on it, holding that
+    segment and everything beyond it: the sum of m (r'' - g) over those
+    bodies minus the point forces applied to them (world axes)."""
+    q, v, a = (ca.SX.sym(n, nd) for n in ("q", "v", "a"))
+    segs = chain["segments"]
+    _, position = kinematics(chain, nd, q)
+    gravity = ca.DM(chain["gravity"])
+    total = ca.SX.zeros(2)
+    bodies = [(k, s["com"], s["mass"]) for k, s in enumerate(segs)]
+    bodies += [(p["segment"], p["local"], p["mass"]) for p in chain["point_masses"]]
+    for seg, local, mass in bodies:
+        if seg < segment or mass == 0.0:
+            continue
+        pos = position(seg, local)
+        jac = ca.jacobian(pos, q)
+        acc = ca.mtimes(ca.jacobian(ca.mtimes(jac, v), q), v) + ca.mtimes(jac, a)
+        total += mass * (acc - gravity)
+    for pf in chain["point_forces"]:
+        if pf["segment"] >= segment:
+            total -= ca.DM(pf["force"])
+    return ca.Function("joint_reaction", [q, v, a], [total])
+
+
 def interval_states(uL, uR, nd, w):
     """q, v, a, jerk at one point of an interval from the end states (q1, v1, q2, v2, ...)."""
     qs = [[], [], [], []]
@@ -205,6 +230,18 @@ def build(p):
         k = len(stations)
         lbg.append(np.tile(np.array([bound(x, -np.inf) for x in band["lower"]]), k))
         ubg.append(np.tile(np.array([bound(x, np.inf) for x in band["upper"]]), k))
+
+    # Reaction bounds at every Gauss point, ordered as the equilibrium rows.
+    for rb in p.get("reaction_bounds", []):
+        reaction = joint_reaction(p["chain"], nd, rb["segment"])
+        per_point = []
+        for xi in GAUSS2:
+            q, v, a, _ = interval_states(uL, uR, nd, state_weights(xi, h))
+            f = ca.Function("reaction", [uL, uR], [reaction(q, v, a)[rb["component"]]])
+            per_point.append(f.map(nt)(QL, QR))
+        g.append(ca.vec(ca.vertcat(*per_point)))
+        lbg.append(np.full(2 * nt, bound(rb["lower"], -np.inf)))
+        ubg.append(np.full(2 * nt, bound(rb["upper"], np.inf)))
 
     # The five costs, exactly (thesis Eqs. 2.21-2.27).
     f = 0

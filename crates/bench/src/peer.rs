@@ -2,11 +2,11 @@
 //! solved by CasADi with its own Ipopt, for a side-by-side race.
 //!
 //! The peer is `peer/casadi_tfe.py`. It gets the problem as data (sizes,
-//! the chain, `E_c`, bounds, linear rows, the initial guess, Ipopt's
-//! options) and builds the Hermite/Gauss transcription, the exact costs and
-//! the inverse dynamics itself, in CasADi. Models with nonlinear station or
-//! collocation constraints (point bands, reaction bounds) are not
-//! transcribed by the peer; the bench says so and goes on.
+//! the chain, `E_c`, bounds, linear rows, point bands, reaction bounds, the
+//! initial guess, Ipopt's options) and builds the Hermite/Gauss
+//! transcription, the exact costs, the inverse dynamics, the points'
+//! positions and the joints' reactions itself, in CasADi. A problem with
+//! another kind of constraint would be skipped, and the bench would say so.
 
 use anyhow::{bail, Context, Result};
 use optcon::ModelDynamics;
@@ -75,8 +75,23 @@ pub fn problem_file(
     ipopt_options: &[(String, nlp::NativeValue)],
     form: &str,
 ) -> Result<serde_json::Value> {
-    if p.n_collocation_constraints() > 0 {
-        bail!("the peer does not transcribe reaction bounds");
+    // Reaction bounds: a component of a joint's reaction within bounds at
+    // every collocation point.
+    let reactions: Vec<_> = spec
+        .reaction_bounds
+        .iter()
+        .filter(|r| r.enabled)
+        .map(|r| {
+            json!({
+                "segment": r.segment,
+                "component": r.component,
+                "lower": r.lower,
+                "upper": r.upper,
+            })
+        })
+        .collect();
+    if reactions.len() != p.n_collocation_constraints() {
+        bail!("the peer transcribes reaction bounds only, and this problem has other collocation constraints");
     }
     // Point bands: a named point's coordinates held within bounds at stations.
     let mut bands = Vec::new();
@@ -154,6 +169,7 @@ pub fn problem_file(
         "x_upper": upper,
         "linear_rows": rows,
         "point_bands": bands,
+        "reaction_bounds": reactions,
         "initial": p.initial(),
         "ipopt_options": options,
         "form": form,

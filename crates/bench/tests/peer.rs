@@ -1,8 +1,8 @@
 //! The CasADi peer builds the transcription on its own, from the model's
 //! data, so agreeing with it checks our dynamics, costs and bounds against
 //! an independent implementation. This test races it on every model it
-//! takes (all but the reaction bounds of the jump's ground variants), on a
-//! small grid (N_t = 16), and checks the `peer` fields of `--json`.
+//! takes (all of them), on a small grid (N_t = 16), and checks the `peer`
+//! fields of `--json`.
 #![cfg(feature = "ipopt")]
 
 use std::collections::BTreeSet;
@@ -105,10 +105,10 @@ fn casadi_peer_agrees_with_ipopt_on_every_model_it_takes() {
 }
 
 /// The jump's ground-reaction variants bound a reaction at every
-/// collocation point, which the peer does not transcribe: said, not hidden.
+/// collocation point; the peer transcribes those rows too, in our order.
 #[test]
-fn the_peer_says_which_problems_it_does_not_take() {
-    let path = std::env::temp_dir().join(format!("bench-peer-skip-{}.json", std::process::id()));
+fn the_jumps_reaction_bounds_race_too() {
+    let path = std::env::temp_dir().join(format!("bench-peer-grf-{}.json", std::process::id()));
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_bench"))
         .args([
             "--backend",
@@ -116,9 +116,9 @@ fn the_peer_says_which_problems_it_does_not_take() {
             "--model",
             "high_jump",
             "--nt",
-            "8",
+            "16",
             "--nk",
-            "9",
+            "17",
             "--peer",
             "casadi",
             "--json",
@@ -133,17 +133,19 @@ fn the_peer_says_which_problems_it_does_not_take() {
     );
     let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();
     let _ = std::fs::remove_file(&path);
-    let skipped: Vec<&str> = v["peer_skipped"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|s| s.as_str().unwrap())
-        .collect();
-    // grf and T0.4_grf; the base problem and T0.4 are raced.
-    assert_eq!(skipped.len(), 2, "{skipped:?}");
-    assert!(
-        skipped.iter().all(|s| s.contains("reaction bounds")),
-        "{skipped:?}"
-    );
-    assert_eq!(v["peer"].as_array().unwrap().len(), 2);
+    assert_eq!(v["peer_skipped"], serde_json::json!([]));
+    let races = v["peer"].as_array().unwrap();
+    let variants: Vec<&str> = races.iter().filter_map(|r| r["variant"].as_str()).collect();
+    assert_eq!(variants, ["T0.4", "grf", "T0.4_grf"], "{races:?}");
+    for r in races {
+        let ours = v["runs"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|o| o["variant"] == r["variant"])
+            .unwrap();
+        assert_eq!(r["n_constraints"], ours["n_constraints"], "{r}");
+        assert_eq!(r["agree"], true, "{r}");
+        assert!(r["objective_rel_diff"].as_f64().unwrap() < 1e-6, "{r}");
+    }
 }
