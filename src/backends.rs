@@ -54,6 +54,15 @@ impl Backend {
             Err(reason) => Availability::Unavailable { reason },
         }
     }
+
+    /// The native library versions for a result file or a report, or why
+    /// the backend is unavailable.
+    pub fn versions(self) -> String {
+        match self.availability() {
+            Availability::Available { versions } => versions,
+            Availability::Unavailable { reason } => reason,
+        }
+    }
 }
 
 impl fmt::Display for Backend {

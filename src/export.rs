@@ -282,41 +282,34 @@ impl Motion {
 /// coordinates are angles, see the module's docs), one row per station,
 /// columns named by the coordinates.
 pub fn motion(tr: &Trajectory, name: &str) -> Motion {
-    let labels = std::iter::once("time".to_string())
-        .chain(tr.coordinates.iter().cloned())
-        .collect();
-    let rows = (0..tr.time.len())
-        .map(|j| {
-            std::iter::once(tr.time[j])
-                .chain(tr.q[j].iter().map(|q| q.to_degrees()))
-                .collect()
-        })
-        .collect();
-    Motion {
-        name: name.to_string(),
-        in_degrees: true,
-        labels,
-        rows,
-    }
+    coordinates_in_degrees(tr, name, false)
 }
 
 /// `states.sto`: time, every coordinate (deg), then every coordinate's rate
 /// (deg/s), one row per station. The rate of coordinate `c` is labelled
 /// `c_u`: OpenSim's state names before 4.0 (`<coordinate>` and
-/// `<coordinate>_u`), which OpenSim 4 still reads and converts and other
-/// tools (SCONE) write; OpenSim 4's own labels
+/// `<coordinate>_u`), which other tools (SCONE) write too; whether OpenSim 4
+/// converts them on reading was not checked. OpenSim 4's own labels
 /// (`/jointset/<joint>/<coordinate>/speed`) need the name of an OpenSim
 /// joint, which our models do not have.
 pub fn states_storage(tr: &Trajectory, name: &str) -> Motion {
-    let labels = std::iter::once("time".to_string())
+    coordinates_in_degrees(tr, name, true)
+}
+
+/// Time and the coordinates in degrees at every station, and their rates
+/// (`<coordinate>_u`, deg/s) when `rates`.
+fn coordinates_in_degrees(tr: &Trajectory, name: &str, rates: bool) -> Motion {
+    let mut labels: Vec<String> = std::iter::once("time".to_string())
         .chain(tr.coordinates.iter().cloned())
-        .chain(tr.coordinates.iter().map(|c| format!("{c}_u")))
         .collect();
+    if rates {
+        labels.extend(tr.coordinates.iter().map(|c| format!("{c}_u")));
+    }
     let rows = (0..tr.time.len())
         .map(|j| {
+            let qdot: &[f64] = if rates { &tr.qdot[j] } else { &[] };
             std::iter::once(tr.time[j])
-                .chain(tr.q[j].iter().map(|q| q.to_degrees()))
-                .chain(tr.qdot[j].iter().map(|v| v.to_degrees()))
+                .chain(tr.q[j].iter().chain(qdot).map(|x| x.to_degrees()))
                 .collect()
         })
         .collect();

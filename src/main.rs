@@ -286,10 +286,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 "  Pi_cc {:.4e}  Pi_ct {:.4e}  Pi_qj {:.4e}  Pi_qa {:.4e}  Pi_qv {:.4e}  ||c||_T {:.4}",
                 r.costs.cc, r.costs.ct, r.costs.qj, r.costs.qa, r.costs.qv, r.force_norm
             );
-            let versions = match backend.availability() {
-                nlp::Availability::Available { versions } => versions,
-                nlp::Availability::Unavailable { reason } => reason,
-            };
+            let versions = backend.versions();
             let sf = SolutionFile {
                 model_file: path.display().to_string(),
                 run: r,
@@ -503,48 +500,24 @@ fn sweep(
         };
         let v: serde_json::Value = serde_json::from_slice(&bytes)
             .with_context(|| format!("reading {}", file.display()))?;
-        let r = &v["run"];
+        let case = optcon::report::SweepCase::from_json(&c.label(), &v);
         println!(
             "{:<24} {:>6.3} {:>5} {:>5} {:<16} {:>5} {:>12.5e} {:>12.5e} {:>10.4}",
-            c.label(),
-            r["T"].as_f64().unwrap_or(f64::NAN),
-            r["nt"].as_u64().unwrap_or(0),
-            r["nk"].as_u64().unwrap_or(0),
-            r["status"].as_str().unwrap_or("?"),
-            r["iterations"].as_u64().unwrap_or(0),
-            r["objective"].as_f64().unwrap_or(f64::NAN),
-            r["costs"]["cc"].as_f64().unwrap_or(f64::NAN),
-            r["force_norm"].as_f64().unwrap_or(f64::NAN)
+            case.label,
+            case.duration,
+            case.nt,
+            case.nk,
+            case.status,
+            case.iterations,
+            case.objective,
+            case.costs[0],
+            case.costs[5]
         );
         if varies_nk {
             // The controls of each case at nine common times (linear between its stations).
-            let tr = &v["trajectory"];
-            let times: Vec<f64> = tr["control_time"]
-                .as_array()
-                .map(|a| a.iter().filter_map(|x| x.as_f64()).collect())
-                .unwrap_or_default();
-            let rows: Vec<Vec<f64>> = tr["c"]
-                .as_array()
-                .map(|a| {
-                    a.iter()
-                        .map(|r| {
-                            r.as_array()
-                                .map(|r| r.iter().filter_map(|x| x.as_f64()).collect())
-                                .unwrap_or_default()
-                        })
-                        .collect()
-                })
-                .unwrap_or_default();
-            let names: Vec<String> = tr["controls"]
-                .as_array()
-                .map(|a| {
-                    a.iter()
-                        .filter_map(|x| x.as_str().map(String::from))
-                        .collect()
-                })
-                .unwrap_or_default();
+            let times = &case.control_time;
             let t_end = *times.last().unwrap_or(&1.0);
-            for (ci, name) in names.iter().enumerate() {
+            for (ci, name) in case.controls.iter().enumerate() {
                 let at = |t: f64| -> f64 {
                     let k = times
                         .iter()
@@ -552,7 +525,7 @@ fn sweep(
                         .unwrap_or(0)
                         .min(times.len().saturating_sub(2));
                     let s = (t - times[k]) / (times[k + 1] - times[k]);
-                    (1.0 - s) * rows[k][ci] + s * rows[k + 1][ci]
+                    (1.0 - s) * case.c[k][ci] + s * case.c[k + 1][ci]
                 };
                 let samples: Vec<String> = (0..=8)
                     .map(|i| format!("{:>8.3}", at(t_end * i as f64 / 8.0)))
@@ -563,8 +536,8 @@ fn sweep(
                 );
             }
         }
-        summary.push(serde_json::json!({"case": c.label(), "run": r}));
-        study.push(optcon::report::SweepCase::from_json(&c.label(), &v));
+        summary.push(serde_json::json!({"case": c.label(), "run": &v["run"]}));
+        study.push(case);
     }
     let name = path
         .file_stem()

@@ -437,8 +437,10 @@ impl Run {
 }
 
 /// Iterations a start with multipliers gets before the solve falls back to
-/// the primal start. With them, Ipopt needs 7 to 14 iterations per level on
-/// the arms, the jump and the muscle arm (32 → 2048).
+/// the primal start. With them, Ipopt needs at most 14 iterations per level
+/// (`bench --continuation`): the sagittal arm 12, 9 and 8 at N_t = 128, 512
+/// and 2048, the horizontal arms 1 to 3, the jump 13 and 14 and the muscle
+/// arm 10 to 14 at 128 and 512.
 const WARM_ATTEMPT_ITERATIONS: usize = 25;
 
 /// `x` rounded up to two significant digits.

@@ -23,6 +23,13 @@ fn case(m: &mechanics::ModelFile, backend: optcon::Backend, nt: usize) -> Case<'
     }
 }
 
+#[cfg(feature = "ipopt")]
+/// The warm and the cold solve reach the same objective, to 1e-6 relative.
+fn assert_same_objective(warm: &optcon::Solved, cold: &optcon::Solved) {
+    let (w, c) = (warm.run.objective, cold.run.objective);
+    assert!((w - c).abs() / c.abs() < 1e-6, "warm {w} vs cold {c}");
+}
+
 /// Ipopt only: SLSQP is dense (the fine grid is beyond its size limit), and
 /// the SQP started this way stalls next to the solution (a finding: its QP
 /// multipliers do not meet the tolerance; see the issue notes).
@@ -38,13 +45,7 @@ fn a_warm_fine_solve_matches_the_cold_one_in_fewer_iterations() {
     assert!(cold.run.succeeded() && warm.run.succeeded());
     assert_eq!(warm.run.continued_from, Some(32));
     assert_eq!(cold.run.continued_from, None);
-    let rel = (warm.run.objective - cold.run.objective).abs() / cold.run.objective;
-    assert!(
-        rel < 1e-6,
-        "warm {} vs cold {}",
-        warm.run.objective,
-        cold.run.objective
-    );
+    assert_same_objective(&warm, &cold);
     assert!(
         warm.run.iterations < cold.run.iterations,
         "warm {} iterations, cold {}",
@@ -81,13 +82,7 @@ fn a_misleading_warm_start_falls_back_to_the_primal_values() {
     let cold = solve_case(&ct(128)).unwrap();
     let warm = solve_case_from(&ct(128), Some(&coarse)).unwrap();
     assert!(warm.run.succeeded(), "{}", warm.run.status);
-    let rel = (warm.run.objective - cold.run.objective).abs() / cold.run.objective;
-    assert!(
-        rel < 1e-6,
-        "warm {} vs cold {}",
-        warm.run.objective,
-        cold.run.objective
-    );
+    assert_same_objective(&warm, &cold);
     assert!(
         warm.run
             .warnings

@@ -186,19 +186,7 @@ fn every_models_report_renders_and_its_animation_plays() {
     let root = Path::new(env!("CARGO_TARGET_TMPDIR")).join("reports");
     for path in common::model_files() {
         let model = mechanics::load(&path).unwrap();
-        let criterion: tfe::Criterion = model.problem.criteria[0].parse().unwrap();
-        let case = Case {
-            model: &model,
-            variant: None,
-            criterion,
-            backend,
-            grid: GridOverride::default(),
-            starts: 1,
-            options: common::options(),
-            progress: Progress::Quiet,
-            force: false,
-        };
-        let solved = solve_case(&case).unwrap();
+        let solved = solve_case(&case(&model, &model.problem.criteria[0], backend)).unwrap();
         let dir = root.join(&model.name);
         std::fs::create_dir_all(&dir).unwrap();
         let page = optcon::report::solve_page(&model, &solved, "test build");

@@ -328,6 +328,15 @@ impl SweepCase {
                 .map(|a| a.iter().map(f).collect())
                 .unwrap_or_default()
         };
+        let strings = |x: &serde_json::Value| -> Vec<String> {
+            x.as_array()
+                .map(|a| {
+                    a.iter()
+                        .filter_map(|x| x.as_str().map(String::from))
+                        .collect()
+                })
+                .unwrap_or_default()
+        };
         SweepCase {
             label: label.to_string(),
             duration: f(&r["T"]),
@@ -344,22 +353,8 @@ impl SweepCase {
                 f(&r["costs"]["qv"]),
                 f(&r["force_norm"]),
             ],
-            controls: tr["controls"]
-                .as_array()
-                .map(|a| {
-                    a.iter()
-                        .filter_map(|x| x.as_str().map(String::from))
-                        .collect()
-                })
-                .unwrap_or_default(),
-            control_units: tr["control_units"]
-                .as_array()
-                .map(|a| {
-                    a.iter()
-                        .filter_map(|x| x.as_str().map(String::from))
-                        .collect()
-                })
-                .unwrap_or_default(),
+            controls: strings(&tr["controls"]),
+            control_units: strings(&tr["control_units"]),
             control_time: floats(&tr["control_time"]),
             c: tr["c"]
                 .as_array()

@@ -36,10 +36,7 @@ impl Pages {
             "{}{variant}-{}-{}-nt{}.html",
             r.model, r.criterion, r.backend, r.nt
         );
-        let versions = match backend.availability() {
-            nlp::Availability::Available { versions } => versions,
-            nlp::Availability::Unavailable { reason } => reason,
-        };
+        let versions = backend.versions();
         let page = optcon::report::solve_page(model, s, &versions);
         optcon::report::write_page(&self.dir, &name, &page)
             .with_context(|| format!("writing {}", self.dir.join(&name).display()))?;

@@ -330,8 +330,9 @@ impl<D: Dynamics> Nlp for Transcription<D> {
             )?;
             // Points with λ = 0 hold zeros and add nothing.
             for (point, hx) in point_hessians.chunks(nx2).enumerate() {
-                let (j, p) = self.point(point);
-                scatter_point_hessian(nd, hx, &p.weights, &self.hess_slots[j], values);
+                let (j, gauss) = (point / 2, point % 2);
+                let k = &self.weight_products[gauss];
+                scatter_point_hessian(nd, hx, k, &self.hess_slots[j], values);
             }
         }
         let mut l = Local::new(nd, g.nc);
@@ -359,7 +360,7 @@ impl<D: Dynamics> Nlp for Transcription<D> {
         for c in &self.collocation_constraints {
             let n = c.function.n_outputs();
             for (j, pts) in self.points.iter().enumerate() {
-                for p in pts {
+                for (gauss, p) in pts.iter().enumerate() {
                     let lam = &lambda[row..row + n];
                     row += n;
                     if lam.iter().all(|x| *x == 0.0) {
@@ -367,7 +368,8 @@ impl<D: Dynamics> Nlp for Transcription<D> {
                     }
                     local_state(g, z, j, &p.weights, &mut l.q, &mut l.v, &mut l.a);
                     c.function.hessian(&l.q, &l.v, &l.a, lam, &mut hx)?;
-                    scatter_point_hessian(nd, &hx, &p.weights, &self.hess_slots[j], values);
+                    let k = &self.weight_products[gauss];
+                    scatter_point_hessian(nd, &hx, k, &self.hess_slots[j], values);
                 }
             }
         }
@@ -383,20 +385,14 @@ impl<D: Dynamics> Nlp for Transcription<D> {
 /// Adds a collocation point's Hessian in `(q, v, a)` (`hx`, 3N_d square) to
 /// its interval's block of the global Hessian: with `x_X,m = Σ_s W_X[s] u_{m,s}`,
 /// `∂²/∂u_{m,s}∂u_{p,t} = Σ_{X,Y} W_X[s] W_Y[t] hx[X m][Y p]`.
-fn scatter_point_hessian(
-    nd: usize,
-    hx: &[f64],
-    w: &StateWeights,
-    slots: &[usize],
-    values: &mut [f64],
-) {
-    let nx = 3 * nd;
-    let nl = 4 * nd;
+/// `W_X[s] W_Y[t]` at `[4s + t][3X + Y]` for the weights `w` of one Gauss
+/// point (X, Y over q, v, a). Every interval has the same length, so the two
+/// Gauss points' tables are computed once per transcription.
+pub(crate) type WeightProducts = [[f64; 9]; 16];
+
+/// The [`WeightProducts`] of `w`.
+pub(crate) fn weight_products(w: &StateWeights) -> WeightProducts {
     let wx = [&w.q, &w.v, &w.a];
-    // The weight products W_X[s] W_Y[t], once per point; the sums below run
-    // over (X, Y) in the same order as term by term, so the values are the
-    // same to the last bit, and the (X, Y) blocks of hx that vanish (the
-    // (v, a) and (a, a) parts of an inverse dynamics linear in a) are skipped.
     let mut k = [[0.0; 9]; 16];
     for s in 0..4 {
         for t in 0..4 {
@@ -407,6 +403,22 @@ fn scatter_point_hessian(
             }
         }
     }
+    k
+}
+
+/// The sums run over (X, Y) in the same order as the term-by-term formula,
+/// so the values are the same to the last bit; the (X, Y) blocks of hx that
+/// vanish (the (v, a) and (a, a) parts of an inverse dynamics linear in a)
+/// are skipped.
+fn scatter_point_hessian(
+    nd: usize,
+    hx: &[f64],
+    k: &WeightProducts,
+    slots: &[usize],
+    values: &mut [f64],
+) {
+    let nx = 3 * nd;
+    let nl = 4 * nd;
     for m in 0..nd {
         for pp in 0..nd {
             let mut blk = [0.0; 9];
@@ -504,7 +516,7 @@ mod scatter_check {
             };
             let slots: Vec<usize> = (0..nl * nl).collect();
             let (mut a, mut b) = (vec![0.0; nl * nl], vec![0.0; nl * nl]);
-            scatter_point_hessian(nd, &hx, &w, &slots, &mut a);
+            scatter_point_hessian(nd, &hx, &weight_products(&w), &slots, &mut a);
             term_by_term(nd, &hx, &w, &slots, &mut b);
             assert_eq!(a, b, "nd = {nd}");
             assert!(a.iter().any(|x| *x != 0.0));

@@ -2,7 +2,8 @@
 //! `∂g/∂z_k · z_k` (through the Hermite second derivative, whose weights grow
 //! as 1/h²), so its value carries a round-off of about ε Σ_k |∂g/∂z_k| |z_k|.
 //! On fine grids this floor exceeds an absolute constraint tolerance such as
-//! 1e-8 N m: at N_t = 2048 on the sagittal arm it is about 2e-7. No solver
+//! 1e-8 N m: at N_t = 2048 it is 1.7e-8 on the sagittal arm and 2.9e-7 on
+//! the consistent gait, at their interpolated starting guesses. No solver
 //! meets a tolerance below it, and Ipopt then ends "acceptable" after its 15
 //! acceptable iterations instead of "solved".
 

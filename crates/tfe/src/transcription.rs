@@ -52,6 +52,9 @@ pub struct Transcription<D: Dynamics> {
     pub(crate) station_rows: Vec<(usize, usize)>,
     /// Per interval, the collocation data of its two Gauss points.
     pub(crate) points: Vec<[Collocation; 2]>,
+    /// Per Gauss point, the products of its state weights (the same in
+    /// every interval), for carrying point Hessians to the unknowns.
+    pub(crate) weight_products: [crate::assembly::WeightProducts; 2],
     /// Per coordinate row, the controls with a structurally non-zero `E_c` entry.
     pub(crate) control_cols: Vec<Vec<usize>>,
     pub(crate) jac_structure: Vec<(usize, usize)>,
@@ -318,6 +321,9 @@ impl<D: Dynamics> Transcription<D> {
             station_constraints: b.station_constraints,
             collocation_constraints: b.collocation_constraints,
             station_rows,
+            weight_products: [0, 1].map(|gp| {
+                crate::assembly::weight_products(&StateWeights::at(gauss_points()[gp], g.h()))
+            }),
             points,
             control_cols,
             jac_structure: jac,
