@@ -7,24 +7,25 @@
 
 use std::collections::BTreeSet;
 
-#[test]
-fn casadi_peer_agrees_with_ipopt_on_every_model_it_takes() {
-    let path = std::env::temp_dir().join(format!("bench-peer-{}.json", std::process::id()));
+/// Runs the bench with Ipopt and the peer at N_t = 16 plus `args`, asserts
+/// that it succeeded and printed the race, and returns its `--json`.
+fn race(tag: &str, args: &[&str]) -> serde_json::Value {
+    let path = std::env::temp_dir().join(format!("bench-peer-{tag}-{}.json", std::process::id()));
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_bench"))
+        // At N_t = 8 the jump's two builds reach different local optima
+        // (0.6 % apart); from 16 on they agree to 1e-12.
         .args([
             "--backend",
             "ipopt",
-            // At N_t = 8 the jump's two builds reach different local optima
-            // (0.6 % apart); from 16 on they agree to 1e-12.
             "--nt",
             "16",
             "--nk",
             "17",
-            "--no-variants",
             "--peer",
             "casadi",
-            "--json",
         ])
+        .args(args)
+        .arg("--json")
         .arg(&path)
         .output()
         .unwrap();
@@ -35,8 +36,14 @@ fn casadi_peer_agrees_with_ipopt_on_every_model_it_takes() {
         String::from_utf8_lossy(&out.stderr)
     );
     assert!(text.contains("race against CasADi"), "{text}");
-    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();
+    let v = serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();
     let _ = std::fs::remove_file(&path);
+    v
+}
+
+#[test]
+fn casadi_peer_agrees_with_ipopt_on_every_model_it_takes() {
+    let v = race("all", &["--no-variants"]);
     let races = v["peer"].as_array().unwrap();
     let models: BTreeSet<&str> = races.iter().map(|r| r["model"].as_str().unwrap()).collect();
     for m in [
@@ -108,31 +115,7 @@ fn casadi_peer_agrees_with_ipopt_on_every_model_it_takes() {
 /// collocation point; the peer transcribes those rows too, in our order.
 #[test]
 fn the_jumps_reaction_bounds_race_too() {
-    let path = std::env::temp_dir().join(format!("bench-peer-grf-{}.json", std::process::id()));
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_bench"))
-        .args([
-            "--backend",
-            "ipopt",
-            "--model",
-            "high_jump",
-            "--nt",
-            "16",
-            "--nk",
-            "17",
-            "--peer",
-            "casadi",
-            "--json",
-        ])
-        .arg(&path)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();
-    let _ = std::fs::remove_file(&path);
+    let v = race("grf", &["--model", "high_jump"]);
     assert_eq!(v["peer_skipped"], serde_json::json!([]));
     let races = v["peer"].as_array().unwrap();
     let variants: Vec<&str> = races.iter().filter_map(|r| r["variant"].as_str()).collect();
