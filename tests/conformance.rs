@@ -83,8 +83,8 @@ const FINDINGS: &[(&str, &str, &str, Finding, &str)] = &[
         "weightlifting",
         "cc",
         "sqp",
-        Finding::Fails,
-        "the interior-point QPs stop converging at a feasible point below Ipopt's objective (0.707 vs 2.38); the QP's dual residual stalls near 1e-1",
+        Finding::OtherObjective,
+        "another local optimum, 72% below Ipopt's (0.698 vs 2.51), reached acceptable after 379 iterations; before the QP start was kept near d = 0 its QPs stopped converging there",
     ),
 ];
 

@@ -20,8 +20,12 @@ pub(crate) struct Filter {
     /// Below this violation, f-type steps are allowed.
     pub theta_min: f64,
     /// Violations at or below this are feasible to the tolerance: between
-    /// two such points only the objective decides (their θ is rounding).
+    /// two such points the objective decides (their θ is rounding), or the
+    /// ℓ1 merit `φ + ν θ` where the multipliers make θ worth more.
     pub theta_floor: f64,
+    /// The ℓ1 weight of the violation below the floor: the largest
+    /// multiplier of the step (0: φ alone).
+    pub nu: f64,
 }
 
 /// How a trial point compares.
@@ -41,6 +45,7 @@ impl Filter {
             entries: vec![(1e4 * scale, f64::NEG_INFINITY)],
             theta_min: 1e-4 * scale,
             theta_floor,
+            nu: 0.0,
         }
     }
 
@@ -72,7 +77,14 @@ impl Filter {
     ) -> Verdict {
         if theta <= self.theta_floor && theta_t <= self.theta_floor {
             let armijo = phi_t <= phi + ETA * alpha * slope.min(0.0) + rounding;
-            return if armijo {
+            // A violation of 3e-9 in a row whose multiplier is 4e4 is worth
+            // 1e-4 of φ: the step that removes it (the consistent gait at
+            // its optimum) raises φ by less and is taken.
+            let merit = self.nu > 0.0
+                && theta_t < theta
+                && phi_t + self.nu * theta_t
+                    <= phi + self.nu * theta - ETA * alpha * self.nu * (theta - theta_t) + rounding;
+            return if armijo || merit {
                 Verdict::Armijo
             } else {
                 Verdict::Rejected
@@ -121,6 +133,28 @@ mod tests {
         assert_eq!(f.judge(0.0, 5.0, -1.0, 1.0, 0.0, 4.0, 0.0), Verdict::Armijo);
         assert_eq!(
             f.judge(0.0, 5.0, -1.0, 1.0, 0.0, 5.5, 0.0),
+            Verdict::Rejected
+        );
+    }
+
+    #[test]
+    fn below_the_floor_a_violation_is_worth_its_multiplier() {
+        // Both points feasible to the tolerance; the step removes a
+        // violation of 3e-9 and raises φ by 1.5e-7 (the consistent gait).
+        let mut f = Filter::new(1.0, 1e-8);
+        let step = |f: &Filter| f.judge(3.1e-9, 426.0, 1.5e-7, 1.0, 7.9e-11, 426.0 + 1.5e-7, 0.0);
+        // φ alone rejects it.
+        assert_eq!(step(&f), Verdict::Rejected);
+        // Multipliers of 4e4 make the violation worth 1.2e-4: taken.
+        f.nu = 4e4;
+        assert_eq!(step(&f), Verdict::Armijo);
+        // Multipliers of 10 do not.
+        f.nu = 10.0;
+        assert_eq!(step(&f), Verdict::Rejected);
+        // A step that adds violation is never taken for the merit's sake.
+        f.nu = 4e4;
+        assert_eq!(
+            f.judge(3.1e-9, 426.0, 1.5e-7, 1.0, 5e-9, 426.0 + 1e-12, 0.0),
             Verdict::Rejected
         );
     }

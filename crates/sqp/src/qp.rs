@@ -28,6 +28,11 @@ pub(crate) struct QpProblem<'a> {
     pub r_up: &'a [f64],
     /// Elastic mode with this penalty.
     pub elastic: Option<f64>,
+    /// Absolute bounds on each row's residual at the solution, on top of
+    /// the relative tolerance: the NLP's own constraint tolerance (a QP
+    /// solved only relative to its data can stop above it and leave the
+    /// SQP stepping in place, as on the sagittal arm's α_qj).
+    pub row_tol: Option<&'a [f64]>,
 }
 
 #[derive(Debug, Clone)]
@@ -65,9 +70,20 @@ const CENTRING_HELD: f64 = 0.1;
 /// The largest relative dual residual of an inexact QP solution that is used.
 const INEXACT: f64 = 1e-3;
 
+/// The largest distance a starting point is pushed inside its bounds
+/// (variables' own units). A tenth of the gap alone moved every variable
+/// on an active bound a tenth of its step box off it, which broke the
+/// linearised rows by O(1) at a point where d = 0 met them: the sagittal
+/// arm's QPs at N_t = 512 then stalled at primal residuals of 4e-5, the
+/// variables pinned before the rows were met. Measured over the 22 thesis
+/// cases (`bench --backend ipopt,sqp`) and the sagittal arm's α_cc at
+/// N_t = 128, 512, 2048: caps of 1e-2 to 1e-6 all solve the thesis cases
+/// that no cap solved but two; 1e-4 and 1e-5 also solve the arm at 2048.
+const PUSH_MAX: f64 = 1e-4;
+
 fn interior(v: f64, lo: f64, up: f64) -> f64 {
     let gap = up - lo;
-    let push = if gap.is_finite() { 0.1 * gap } else { 1.0 };
+    let push = if gap.is_finite() { 0.1 * gap } else { 1.0 }.min(PUSH_MAX);
     v.max(lo + push).min(up - push)
 }
 
@@ -322,15 +338,17 @@ pub(crate) fn solve(kkt: &mut Kkt, qp: &QpProblem, tol: f64, max_iter: usize) ->
             rd[j] = a.cost + a.coef * lambda[a.row] - zl[j] + zu[j];
             rp[a.row] += a.coef * y[j];
         }
-        let mut gap = 0.0;
+        let (mut gap, mut worst) = (0.0, 0.0f64);
         for j in 0..total {
             wl[j] = if has_lo[j] { y[j] - lo[j] } else { 1.0 };
             wu[j] = if has_up[j] { up[j] - y[j] } else { 1.0 };
             if has_lo[j] {
                 gap += wl[j] * zl[j];
+                worst = worst.max(wl[j] * zl[j]);
             }
             if has_up[j] {
                 gap += wu[j] * zu[j];
+                worst = worst.max(wu[j] * zu[j]);
             }
         }
         let mu = if bounds > 0 { gap / bounds as f64 } else { 0.0 };
@@ -338,8 +356,15 @@ pub(crate) fn solve(kkt: &mut Kkt, qp: &QpProblem, tol: f64, max_iter: usize) ->
         let rp_norm = rp.iter().fold(0.0f64, |a, r| a.max(r.abs()));
         // Residuals relative to the QP's data: the Newton systems give
         // about 1e-12 of them, not an absolute accuracy.
-        let score = (rd_norm / gnorm).max(rp_norm / pnorm).max(10.0 * mu);
-        if score <= tol {
+        // The NLP's complementarity is the largest product, not the average.
+        let score = (rd_norm / gnorm)
+            .max(rp_norm / pnorm)
+            .max(10.0 * mu)
+            .max(worst);
+        let rows_met = qp
+            .row_tol
+            .is_none_or(|t| rp.iter().zip(t).all(|(r, t)| r.abs() <= *t));
+        if score <= tol && rows_met {
             break;
         }
         // The best iterate with the linearised constraints met, scored by
@@ -584,6 +609,7 @@ mod tests {
             r_lo: &[],
             r_up: &[],
             elastic: None,
+            row_tol: None,
         };
         let r = run(&[(0, 0)], &[1.0], &[], &[], 1, 0, &qp);
         assert!(
@@ -610,6 +636,7 @@ mod tests {
             r_lo: &[0.0, 1.0],
             r_up: &[0.0, f64::INFINITY],
             elastic: None,
+            row_tol: None,
         };
         let r = run(
             &[(0, 0), (1, 1)],
@@ -706,6 +733,7 @@ mod random {
                 r_lo: &r_lo,
                 r_up: &r_up,
                 elastic: Some(1e3),
+                row_tol: None,
             };
             let equality: Vec<bool> = (0..m).map(|i| r_lo[i] == r_up[i]).collect();
             let mut kkt = Kkt::new(n, m, &hess, &jac, fixed, &equality, Kind::Native).unwrap();
@@ -714,6 +742,7 @@ mod random {
             let r2 = {
                 let qp = QpProblem {
                     elastic: None,
+                    row_tol: None,
                     ..qp
                 };
                 solve(&mut kkt, &qp, 1e-9, 100)

@@ -297,6 +297,11 @@ pub(crate) fn solve(
     let r_lo: Vec<f64> = data.g_lower.iter().zip(&sg).map(|(v, k)| v * k).collect();
     let r_up: Vec<f64> = data.g_upper.iter().zip(&sg).map(|(v, k)| v * k).collect();
     let inequality: Vec<bool> = (0..m).map(|i| r_lo[i] != r_up[i]).collect();
+    // A tenth of the constraint tolerance, in scaled units, for every row of the QPs.
+    let row_tol: Vec<f64> = sg
+        .iter()
+        .map(|k| 0.1 * settings.constr_viol_tol * k)
+        .collect();
 
     let mut lambda = vec![0.0; m];
     let (mut zl, mut zu) = (vec![0.0; n], vec![0.0; n]);
@@ -309,6 +314,7 @@ pub(crate) fn solve(
     let mut restoration_steps = 0usize;
     let mut last_convex = (RHO_MIN * 10.0, 0.0f64);
     let mut step_norm = f64::NAN;
+    let mut qp_tol = f64::INFINITY;
     let (mut d_lo, mut d_up) = (vec![0.0; n], vec![0.0; n]);
     let mut grad_l = vec![0.0; n];
     let mut trial = State {
@@ -420,9 +426,25 @@ pub(crate) fn solve(
             d_lo[j] = (data.x_lower[j] - s.x[j]).max(-radius);
             d_up[j] = (data.x_upper[j] - s.x[j]).min(radius);
         }
-        let qp_tol = (0.01 * error).clamp(0.1 * settings.tol, 1e-6).max(1e-13);
+        // Never looser than before: where the QP's multipliers are what keeps
+        // the KKT error up (the consistent gait at its optimum: dual 2e-4,
+        // then 4e-7 complementarity, in turn), a tolerance from that error
+        // alone would never tighten.
+        qp_tol = (0.01 * error)
+            .clamp(0.1 * settings.tol, 1e-6)
+            .max(1e-13)
+            .min(qp_tol);
 
         let rounding = 1e-14 * s.f.abs().max(1.0) + 1e-14 * viol_l1;
+        // Only a point that meets the constraint tolerance is feasible
+        // enough for the objective alone to judge steps from it: a step
+        // that removes a violation above it (2.3e-8 against 1e-8 on the
+        // sagittal arm's α_qj) raises φ and was cut to nothing by Armijo.
+        filter.theta_floor = if unscaled_viol <= settings.constr_viol_tol {
+            theta_floor
+        } else {
+            0.0
+        };
 
         // The QP step, then the filter line search with one second-order
         // correction; restoration when the QP fails or no step is accepted.
@@ -455,6 +477,7 @@ pub(crate) fn solve(
                 r_lo: &r_lo,
                 r_up: &r_up,
                 elastic: None,
+                row_tol: Some(&row_tol),
             };
             let qp = solve_qp(
                 settings.qp_solver,
@@ -464,6 +487,7 @@ pub(crate) fn solve(
                 settings.qp_max_iter,
             );
             outcome.qp_iterations += qp.iterations;
+            filter.nu = 1.1 * inf_norm(&qp.lambda);
             if qp.failure.is_none() {
                 let slope: f64 = s.grad.iter().zip(&qp.d).map(|(g, d)| g * d).sum();
                 let tiny = inf_norm(&qp.d) <= 1e-15 * (1.0 + inf_norm(&s.x));
@@ -505,6 +529,7 @@ pub(crate) fn solve(
                             r_lo: &r_lo,
                             r_up: &r_up,
                             elastic: None,
+                            row_tol: Some(&row_tol),
                         };
                         let soc = solve_qp(
                             settings.qp_solver,
@@ -613,6 +638,7 @@ pub(crate) fn solve(
                 r_lo: &r_lo,
                 r_up: &r_up,
                 elastic: Some(nu),
+                row_tol: None,
             };
             // A small proximal weight takes long steps, but leaves the
             // KKT matrix nearly singular on the equalities' null space,
@@ -833,22 +859,32 @@ fn kkt_error(
             compl = compl.max(zu[j] * (p.data.x_upper[j] - s.x[j]));
         }
     }
+    // An inequality row's slack `s` is free in [r_L, r_U]; Ipopt measures
+    // `|c − s|` as primal and `|λ| |s − bound|` as complementarity. At a
+    // distance `w = c − bound` the best slack leaves `|λ| w / (1 + |λ|)`
+    // in both; `|λ| w` instead (the slack at `c`) counts the rows' round-off
+    // times the multiplier (the gait's toe band: w = 2e-11, λ = −4e4 scaled
+    // gave 8.5e-7 at the optimum).
+    let mut slack_gap = 0.0f64;
     for i in (0..m).filter(|&i| p.inequality[i]) {
-        if lambda[i] < 0.0 {
-            compl = compl.max(if p.r_lo[i].is_finite() {
-                -lambda[i] * (s.c[i] - p.r_lo[i])
-            } else {
-                -lambda[i]
-            });
+        let (bound, w) = if lambda[i] < 0.0 {
+            (p.r_lo[i], s.c[i] - p.r_lo[i])
         } else if lambda[i] > 0.0 {
-            compl = compl.max(if p.r_up[i].is_finite() {
-                lambda[i] * (p.r_up[i] - s.c[i])
-            } else {
-                lambda[i]
-            });
+            (p.r_up[i], p.r_up[i] - s.c[i])
+        } else {
+            continue;
+        };
+        let l = lambda[i].abs();
+        if bound.is_finite() {
+            let v = l * w.max(0.0) / (1.0 + l);
+            compl = compl.max(v);
+            slack_gap = slack_gap.max(v);
+        } else {
+            compl = compl.max(l);
         }
     }
     let (primal, _) = violation(&s.c, p.r_lo, p.r_up);
+    let primal = primal.max(slack_gap);
     let z_sum: f64 = zl.iter().chain(zu).map(|z| z.abs()).sum();
     let l_sum: f64 = lambda.iter().map(|l| l.abs()).sum();
     let s_d = ((l_sum + z_sum) / (n + m).max(1) as f64).max(100.0) / 100.0;

@@ -1,0 +1,75 @@
+//! The pure-Rust SQP beyond the conformance suite's N_t = 16: cold solves on
+//! the thesis grid and finer. The sagittal arm's α_cc at N_t = 512 used to
+//! end "QP failed at a feasible point"; α_qj and the consistent gait, solved
+//! before, stepped in place at their optima until the iteration limit under
+//! some of the QP starting points tried while mending that.
+
+mod common;
+use common::{available_backends, model, options};
+use optcon::{solve_case, Backend, Case, GridOverride, Run};
+use tfe::Criterion;
+
+fn solve(backend: Backend, name: &str, criterion: Criterion, nt: usize) -> Run {
+    let m = model(name);
+    let case = Case {
+        model: &m,
+        variant: None,
+        criterion,
+        backend,
+        grid: GridOverride {
+            nt: Some(nt),
+            nk: Some(nt + 1),
+        },
+        starts: 1,
+        options: options(),
+        progress: optcon::progress::Progress::Quiet,
+        force: false,
+    };
+    solve_case(&case).unwrap().run
+}
+
+/// The SQP solves, and agrees with Ipopt (where this build has it) to 1e-6.
+fn check(name: &str, criterion: Criterion, nt: usize, max_iterations: usize) {
+    let sqp = solve(Backend::Sqp, name, criterion, nt);
+    let what = format!("{name} {criterion} at N_t = {nt}");
+    assert_eq!(
+        sqp.status, "solved",
+        "{what}: {} ({})",
+        sqp.status, sqp.status_message
+    );
+    assert!(
+        sqp.iterations <= max_iterations,
+        "{what}: {} iterations",
+        sqp.iterations
+    );
+    if available_backends().contains(&Backend::Ipopt) {
+        let ipopt = solve(Backend::Ipopt, name, criterion, nt);
+        assert!(ipopt.succeeded(), "{what}: Ipopt {}", ipopt.status);
+        let rel = (sqp.objective - ipopt.objective).abs() / ipopt.objective.abs();
+        assert!(
+            rel <= 1e-6,
+            "{what}: SQP {} against Ipopt {} ({rel:.1e})",
+            sqp.objective,
+            ipopt.objective
+        );
+    }
+}
+
+#[test]
+fn the_sagittal_arm_solves_cold_at_n_t_512() {
+    check("arm_sagittal", Criterion::Cc, 512, 30);
+}
+
+#[test]
+fn the_jerk_criterion_and_the_consistent_gait_end_solved_on_the_thesis_grid() {
+    check("arm_sagittal", Criterion::Qj, 32, 30);
+    // The gait's bound relaxation in Ipopt (documented in the conformance
+    // suite) keeps its objective 4e-6 from the SQP's: the status is the test.
+    let gait = solve(Backend::Sqp, "gait_consistent", Criterion::Ct, 32);
+    assert_eq!(
+        gait.status, "solved",
+        "gait_consistent: {}",
+        gait.status_message
+    );
+    assert!(gait.iterations <= 30, "{} iterations", gait.iterations);
+}
