@@ -134,11 +134,12 @@ fn csv_line(values: impl IntoIterator<Item = f64>) -> String {
 /// Writes into `dir`: `solution.json`, `states.csv` and `controls.csv` (SI
 /// units, rad), `motion.mot` ([`motion`]), `states.sto` ([`states_storage`])
 /// and `points.csv` ([`points_csv`]); returns their paths in that order.
+/// Every file is written atomically and `solution.json` last: a folder with
+/// one holds all of them (a sweep counts a case with one as finished).
 pub fn write_solution(dir: &Path, file: &SolutionFile) -> std::io::Result<Vec<PathBuf>> {
     let tr = &file.trajectory;
     let json = serde_json::to_vec_pretty(file).map_err(std::io::Error::other)?;
     let json_path = dir.join("solution.json");
-    write_atomic(&json_path, &json)?;
 
     let mut states = String::from("time [s]");
     for c in &tr.coordinates {
@@ -178,6 +179,7 @@ pub fn write_solution(dir: &Path, file: &SolutionFile) -> std::io::Result<Vec<Pa
     let points_path = dir.join("points.csv");
     let points = points_csv(&tr.time, file.series)?;
     write_atomic(&points_path, points.as_bytes())?;
+    write_atomic(&json_path, &json)?;
     Ok(vec![
         json_path,
         states_path,

@@ -27,6 +27,16 @@ struct Cli {
 }
 
 #[derive(Subcommand, Debug)]
+enum SweepAction {
+    /// Join a sharded sweep's folder: DIR/sweep.json and DIR/sweep.html over
+    /// every case of its plan; exits with 1 when a case has no result yet.
+    Merge {
+        /// The sweep's output folder.
+        dir: PathBuf,
+    },
+}
+
+#[derive(Subcommand, Debug)]
 enum Command {
     /// Solve one model under one criterion and write the solution.
     Solve {
@@ -74,11 +84,18 @@ enum Command {
         quiet: bool,
     },
     /// Solve one model over a grid of parameters, one process and one result folder per case.
+    ///
+    /// On a cluster, `--shard I/N` (or a Slurm job array's
+    /// SLURM_ARRAY_TASK_ID and SLURM_ARRAY_TASK_COUNT) runs every N-th case
+    /// into the same folder; `optcon sweep merge DIR` then joins the shards.
+    #[command(args_conflicts_with_subcommands = true)]
     Sweep {
+        #[command(subcommand)]
+        action: Option<SweepAction>,
         /// Model file (or the name of a shipped model).
-        model: String,
+        model: Option<String>,
         /// NAME=VALUES with NAME in T, nt, nk and VALUES FROM:TO:STEP or a comma list (repeatable).
-        #[arg(long = "set", required = true)]
+        #[arg(long = "set")]
         settings: Vec<String>,
         /// Criterion.
         #[arg(long, default_value = "cc")]
@@ -97,7 +114,11 @@ enum Command {
         jobs: Option<usize>,
         /// Output folder; each case writes DIR/<case>/ and finished cases are skipped on a rerun.
         #[arg(long)]
-        out: PathBuf,
+        out: Option<PathBuf>,
+        /// Run only shard I of N (I from 1): the cases k with k mod N = I - 1.
+        /// It writes DIR/shard-I-of-N.json instead of the study's summary.
+        #[arg(long)]
+        shard: Option<String>,
         /// Show no progress (a bar on a terminal, else a line per case);
         /// failures are still reported.
         #[arg(long)]
@@ -179,6 +200,11 @@ fn run(cli: Cli) -> Result<ExitCode> {
             quiet,
         ),
         Command::Sweep {
+            action: Some(SweepAction::Merge { dir }),
+            ..
+        } => merge(&dir),
+        Command::Sweep {
+            action: None,
             model,
             settings,
             criterion,
@@ -187,10 +213,30 @@ fn run(cli: Cli) -> Result<ExitCode> {
             nk,
             jobs,
             out,
+            shard,
             quiet,
-        } => sweep(
-            &model, &settings, &criterion, &backend, nt, nk, jobs, &out, quiet,
-        ),
+        } => {
+            let (Some(model), Some(out)) = (model, out) else {
+                bail!("optcon sweep needs a model and --out DIR (or: optcon sweep merge DIR)");
+            };
+            if settings.is_empty() {
+                bail!("optcon sweep needs at least one --set NAME=VALUES");
+            }
+            let shard = match shard {
+                Some(text) => Some(optcon::sweep::Shard::parse(&text).map_err(anyhow::Error::msg)?),
+                None => optcon::sweep::Shard::from_slurm(|name| std::env::var(name).ok())
+                    .map_err(anyhow::Error::msg)?,
+            };
+            let plan = optcon::sweep::Plan {
+                model: optcon::resolve_model(&model).display().to_string(),
+                criterion,
+                backend,
+                nt,
+                nk,
+                settings,
+            };
+            sweep(&plan, jobs, &out, shard, quiet)
+        }
         Command::Solve {
             model,
             criterion,
@@ -300,9 +346,11 @@ fn run(cli: Cli) -> Result<ExitCode> {
             for w in &r.warnings {
                 println!("  warning: {w}");
             }
-            let mut written = write_solution(&out, &sf)?;
+            // The page first: solution.json, written last, marks a finished case.
             let page = optcon::report::solve_page(&file, &solved, &sf.versions);
-            written.push(optcon::report::write_page(&out, "report.html", &page)?);
+            let report = optcon::report::write_page(&out, "report.html", &page)?;
+            let mut written = write_solution(&out, &sf)?;
+            written.push(report);
             for p in written {
                 println!("wrote {}", p.display());
             }
@@ -360,40 +408,49 @@ fn check(files: &[PathBuf]) -> Result<ExitCode> {
     })
 }
 
-/// Runs every case of a sweep as an `optcon solve` child process, `jobs` at a
-/// time, skipping cases already finished, then prints the study's table.
-#[allow(clippy::too_many_arguments)]
+/// Runs every case of a sweep (of its shard, if given) as an `optcon solve`
+/// child process, `jobs` at a time, skipping cases already finished, then
+/// prints the table of the cases it covers and writes its summary.
 fn sweep(
-    model: &str,
-    settings: &[String],
-    criterion: &str,
-    backend: &str,
-    nt: Option<usize>,
-    nk: Option<usize>,
+    plan: &optcon::sweep::Plan,
     jobs: Option<usize>,
     out: &std::path::Path,
+    shard: Option<optcon::sweep::Shard>,
     quiet: bool,
 ) -> Result<ExitCode> {
-    use optcon::sweep::{cases, parse_setting, Parameter};
+    use optcon::sweep::Parameter;
     use std::time::Instant;
-    let settings = settings
-        .iter()
-        .map(|s| parse_setting(s))
-        .collect::<Result<Vec<_>, _>>()
-        .map_err(anyhow::Error::msg)?;
-    let path = optcon::resolve_model(model);
+    let all = plan.cases().map_err(anyhow::Error::msg)?;
+    let path = PathBuf::from(&plan.model);
     mechanics::load(&path)?; // a bad file fails once, here, not in every case
-    let _: Criterion = criterion.parse().map_err(anyhow::Error::msg)?;
-    let _: Backend = backend.parse().map_err(anyhow::Error::msg)?;
-    let all = cases(&settings);
+    let _: Criterion = plan.criterion.parse().map_err(anyhow::Error::msg)?;
+    let _: Backend = plan.backend.parse().map_err(anyhow::Error::msg)?;
+    let (criterion, backend, nt, nk) = (
+        plan.criterion.as_str(),
+        plan.backend.as_str(),
+        plan.nt,
+        plan.nk,
+    );
     let jobs = jobs
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
         .max(1);
     std::fs::create_dir_all(out)?;
+    plan.claim(out).map_err(anyhow::Error::msg)?;
+    let mine: Vec<usize> = (0..all.len())
+        .filter(|&k| shard.is_none_or(|s| s.owns(k)))
+        .collect();
+    if let (Some(s), false) = (shard, quiet) {
+        eprintln!(
+            "shard {s}: {} of the sweep's {} cases",
+            mine.len(),
+            all.len()
+        );
+    }
     let exe = std::env::current_exe()?;
     let started = Instant::now();
     let mut pending: Vec<usize> = Vec::new();
-    for (k, c) in all.iter().enumerate() {
+    for &k in &mine {
+        let c = &all[k];
         if out.join(c.label()).join("solution.json").exists() {
             if !quiet {
                 eprintln!("[{}/{}] {c}: already solved, skipped", k + 1, all.len());
@@ -482,8 +539,57 @@ fn sweep(
     }
 
     bar.clear();
-    // The study's table, read back from every case's result file.
-    let varies_nk = all
+    let covered: Vec<&optcon::sweep::SweepCase> = mine.iter().map(|&k| &all[k]).collect();
+    let missing = match shard {
+        Some(s) => summarise(out, plan, &covered, &s.summary_name(), false)?,
+        None => summarise(out, plan, &covered, "sweep.json", true)?,
+    };
+    Ok(if failed > 0 || !missing.is_empty() {
+        ExitCode::from(1)
+    } else {
+        ExitCode::SUCCESS
+    })
+}
+
+/// `optcon sweep merge DIR`: the summary over every case of DIR's plan.
+fn merge(dir: &std::path::Path) -> Result<ExitCode> {
+    let plan = optcon::sweep::Plan::read(dir)
+        .map_err(anyhow::Error::msg)?
+        .with_context(|| {
+            format!(
+                "{} has no {}: not a sweep's folder",
+                dir.display(),
+                optcon::sweep::PLAN_FILE
+            )
+        })?;
+    let all = plan.cases().map_err(anyhow::Error::msg)?;
+    let covered: Vec<&optcon::sweep::SweepCase> = all.iter().collect();
+    let missing = summarise(dir, &plan, &covered, "sweep.json", true)?;
+    if !missing.is_empty() {
+        eprintln!(
+            "{} of {} cases have no result yet: {}",
+            missing.len(),
+            all.len(),
+            missing.join(", ")
+        );
+        return Ok(ExitCode::from(1));
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Prints the table of `cases`, read back from their result files, and
+/// writes `out/json_name` (and `out/sweep.html` with `page`); returns the
+/// labels of the cases without a result.
+fn summarise(
+    out: &std::path::Path,
+    plan: &optcon::sweep::Plan,
+    cases: &[&optcon::sweep::SweepCase],
+    json_name: &str,
+    page: bool,
+) -> Result<Vec<String>> {
+    use optcon::sweep::Parameter;
+    let path = PathBuf::from(&plan.model);
+    let varies_nk = cases
         .iter()
         .any(|c| c.0.iter().any(|(p, _)| *p == Parameter::Nk));
     println!(
@@ -492,10 +598,12 @@ fn sweep(
     );
     let mut summary = Vec::new();
     let mut study = Vec::new();
-    for c in &all {
+    let mut missing = Vec::new();
+    for c in cases {
         let file = out.join(c.label()).join("solution.json");
         let Ok(bytes) = std::fs::read(&file) else {
             println!("{:<24} (no result)", c.label());
+            missing.push(c.label());
             continue;
         };
         let v: serde_json::Value = serde_json::from_slice(&bytes)
@@ -539,22 +647,25 @@ fn sweep(
         summary.push(serde_json::json!({"case": c.label(), "run": &v["run"]}));
         study.push(case);
     }
-    let name = path
-        .file_stem()
-        .map_or_else(|| model.to_string(), |s| s.to_string_lossy().into_owned());
-    let page = optcon::report::sweep_page(&name, &study);
-    let html = optcon::report::write_page(out, "sweep.html", &page)?;
-    let bytes = serde_json::to_vec_pretty(
-        &serde_json::json!({ "model": path.display().to_string(), "cases": summary }),
-    )?;
-    optcon::export::write_atomic(&out.join("sweep.json"), &bytes)?;
-    println!("wrote {}", out.join("sweep.json").display());
-    println!("wrote {}", html.display());
-    Ok(if failed > 0 {
-        ExitCode::from(1)
-    } else {
-        ExitCode::SUCCESS
-    })
+    if page {
+        let name = path
+            .file_stem()
+            .map_or_else(|| plan.model.clone(), |s| s.to_string_lossy().into_owned());
+        let html = optcon::report::write_page(
+            out,
+            "sweep.html",
+            &optcon::report::sweep_page(&name, &study),
+        )?;
+        println!("wrote {}", html.display());
+    }
+    let bytes = serde_json::to_vec_pretty(&serde_json::json!({
+        "model": plan.model,
+        "cases": summary,
+        "missing": missing,
+    }))?;
+    optcon::export::write_atomic(&out.join(json_name), &bytes)?;
+    println!("wrote {}", out.join(json_name).display());
+    Ok(missing)
 }
 
 /// Solves one model's criteria with several backends and prints the comparison.

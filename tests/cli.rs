@@ -102,7 +102,7 @@ fn solve_writes_json_and_csv() {
 
 #[test]
 fn sweep_writes_its_study_as_a_page() {
-    let dir = std::env::temp_dir().join(format!("optcon-sweep-{}", std::process::id()));
+    let dir = std::env::temp_dir().join(format!("optcon-sweep-page-{}", std::process::id()));
     let out = optcon()
         .args([
             "sweep",
@@ -283,4 +283,208 @@ fn quiet_and_verbose_conflict() {
     let out = solve_small("both", &["-v", "--quiet"]);
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("cannot be used with"));
+}
+
+/// `optcon sweep` on the small horizontal arm (SQP, N_t = 8) over N_k with
+/// extra flags and environment variables, into `dir`.
+fn small_sweep(
+    dir: &std::path::Path,
+    flags: &[&str],
+    env: &[(&str, &str)],
+) -> std::process::Output {
+    let mut cmd = optcon();
+    cmd.args([
+        "sweep",
+        "models/arm_horizontal_small.toml",
+        "--backend",
+        "sqp",
+        "--nt",
+        "8",
+        "--set",
+        "nk=5,9,13",
+        "--jobs",
+        "1",
+        "--out",
+    ])
+    .arg(dir)
+    .args(flags)
+    .current_dir(env!("CARGO_MANIFEST_DIR"));
+    for (k, v) in env {
+        cmd.env(k, v);
+    }
+    cmd.output().unwrap()
+}
+
+fn merge(dir: &std::path::Path) -> std::process::Output {
+    optcon()
+        .args(["sweep", "merge"])
+        .arg(dir)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap()
+}
+
+fn summary_cases(path: &std::path::Path) -> Vec<String> {
+    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(path).unwrap()).unwrap();
+    v["cases"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c["case"].as_str().unwrap().to_string())
+        .collect()
+}
+
+#[test]
+fn a_sharded_sweep_runs_each_case_once_and_merges_into_one_study() {
+    let dir = std::env::temp_dir().join(format!("optcon-sweep-shards-{}", std::process::id()));
+    std::fs::remove_dir_all(&dir).ok();
+    let first = small_sweep(&dir, &["--shard", "1/2"], &[]);
+    assert!(
+        first.status.success(),
+        "{}",
+        String::from_utf8_lossy(&first.stderr)
+    );
+    assert_eq!(
+        summary_cases(&dir.join("shard-1-of-2.json")),
+        ["nk=5", "nk=13"]
+    );
+    assert!(!dir.join("nk=9").exists());
+    // Half the shards done: merge names what is missing and fails.
+    let early = merge(&dir);
+    assert_eq!(early.status.code(), Some(1));
+    assert!(
+        String::from_utf8_lossy(&early.stderr).contains("1 of 3 cases have no result yet: nk=9"),
+        "{}",
+        String::from_utf8_lossy(&early.stderr)
+    );
+    // The second shard as a Slurm job array's second task (--array=0-1).
+    let second = small_sweep(
+        &dir,
+        &[],
+        &[
+            ("SLURM_ARRAY_TASK_ID", "1"),
+            ("SLURM_ARRAY_TASK_COUNT", "2"),
+            ("SLURM_ARRAY_TASK_MIN", "0"),
+        ],
+    );
+    assert!(
+        second.status.success(),
+        "{}",
+        String::from_utf8_lossy(&second.stderr)
+    );
+    assert_eq!(summary_cases(&dir.join("shard-2-of-2.json")), ["nk=9"]);
+    let merged = merge(&dir);
+    assert!(
+        merged.status.success(),
+        "{}",
+        String::from_utf8_lossy(&merged.stderr)
+    );
+    assert_eq!(
+        summary_cases(&dir.join("sweep.json")),
+        ["nk=5", "nk=9", "nk=13"]
+    );
+    assert!(dir.join("sweep.html").exists());
+    // Another sweep into the same folder is refused, and nothing is solved.
+    let other = small_sweep(&dir, &["--criterion", "ct"], &[]);
+    assert_eq!(other.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&other.stderr).contains("holds another sweep"),
+        "{}",
+        String::from_utf8_lossy(&other.stderr)
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn a_killed_sweep_resumes_without_rewriting_finished_cases() {
+    let dir = std::env::temp_dir().join(format!("optcon-sweep-killed-{}", std::process::id()));
+    std::fs::remove_dir_all(&dir).ok();
+    let mut sweep = optcon()
+        .args([
+            "sweep",
+            "models/arm_horizontal_small.toml",
+            "--backend",
+            "sqp",
+            "--nt",
+            "8",
+            "--set",
+            "nk=5,6,7,8,9,10,11,12",
+            "--jobs",
+            "1",
+            "--quiet",
+            "--out",
+        ])
+        .arg(&dir)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    // Killed once its first case is finished.
+    let first = dir.join("nk=5").join("solution.json");
+    let start = std::time::Instant::now();
+    while !first.exists() {
+        assert!(start.elapsed().as_secs() < 60, "no case finished in 60 s");
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    sweep.kill().unwrap();
+    sweep.wait().unwrap();
+    // The case being solved when the sweep died finishes on its own.
+    std::thread::sleep(std::time::Duration::from_secs(2));
+    let finished: Vec<(std::path::PathBuf, std::time::SystemTime, Vec<u8>)> =
+        std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().path().join("solution.json"))
+            .filter(|p| p.exists())
+            .map(|p| {
+                let t = std::fs::metadata(&p).unwrap().modified().unwrap();
+                let bytes = std::fs::read(&p).unwrap();
+                (p, t, bytes)
+            })
+            .collect();
+    assert!(
+        !finished.is_empty() && finished.len() < 8,
+        "{} finished",
+        finished.len()
+    );
+    let again = optcon()
+        .args([
+            "sweep",
+            "models/arm_horizontal_small.toml",
+            "--backend",
+            "sqp",
+            "--nt",
+            "8",
+            "--set",
+            "nk=5,6,7,8,9,10,11,12",
+            "--jobs",
+            "1",
+            "--out",
+        ])
+        .arg(&dir)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap();
+    assert!(
+        again.status.success(),
+        "{}",
+        String::from_utf8_lossy(&again.stderr)
+    );
+    let progress = String::from_utf8_lossy(&again.stderr);
+    assert_eq!(
+        progress.matches("already solved, skipped").count(),
+        finished.len(),
+        "{progress}"
+    );
+    for (p, t, bytes) in &finished {
+        assert_eq!(
+            std::fs::metadata(p).unwrap().modified().unwrap(),
+            *t,
+            "{} rewritten",
+            p.display()
+        );
+        assert_eq!(&std::fs::read(p).unwrap(), bytes);
+    }
+    assert_eq!(summary_cases(&dir.join("sweep.json")).len(), 8);
+    std::fs::remove_dir_all(&dir).ok();
 }
