@@ -64,6 +64,18 @@ pub enum Error {
     /// Writing results.
     #[error("{0}")]
     Io(#[from] std::io::Error),
+    /// The problem would not fit in this machine's memory.
+    #[error("N_t = {nt} needs about {estimate_mib:.0} MiB (estimated from the grid: {per_interval:.0} bytes per interval), more than the {available_mib:.0} MiB this machine has available; use a smaller N_t")]
+    NoMemory {
+        /// The grid's intervals.
+        nt: usize,
+        /// The estimate (MiB).
+        estimate_mib: f64,
+        /// Bytes per interval of the estimate.
+        per_interval: f64,
+        /// What the machine has available (MiB).
+        available_mib: f64,
+    },
     /// The problem is beyond what the backend says it can take.
     #[error("{backend} refuses a problem of {n_vars} variables (its limit is {max_vars}){estimate}; force it to try anyway")]
     TooLarge {

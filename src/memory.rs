@@ -21,6 +21,29 @@ pub fn resident_mib() -> Option<f64> {
     status_mib("VmRSS:")
 }
 
+/// The memory this machine has available now (MiB): `MemAvailable` in
+/// `/proc/meminfo`; `None` elsewhere.
+pub fn available_mib() -> Option<f64> {
+    let info = fs::read_to_string("/proc/meminfo").ok()?;
+    let line = info.lines().find(|l| l.starts_with("MemAvailable:"))?;
+    let kib: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib / 1024.0)
+}
+
+/// Bytes per interval and per `(2 N_d + N_c)²`, the size of an interval's
+/// block of the Jacobian and Hessian. Measured as the whole process's peak
+/// with Ipopt at N_t = 8192 (`bench --backend ipopt --grid 8192`): the
+/// consistent gait (2 N_d + N_c = 12) 420 MiB, 373 bytes; the sagittal arm
+/// (6) 71 MiB, 252 bytes. 400 covers both.
+const BYTES_PER_INTERVAL_BLOCK: f64 = 400.0;
+
+/// The memory a solve on `nt` intervals with `nd` coordinates and `nc`
+/// controls is estimated to need (MiB), solver included.
+pub fn estimate_mib(nt: usize, nd: usize, nc: usize) -> f64 {
+    let block = ((2 * nd + nc) as f64).powi(2);
+    64.0 + BYTES_PER_INTERVAL_BLOCK * block * nt as f64 / (1024.0 * 1024.0)
+}
+
 fn status_mib(key: &str) -> Option<f64> {
     let status = fs::read_to_string("/proc/self/status").ok()?;
     let line = status.lines().find(|l| l.starts_with(key))?;
@@ -31,6 +54,18 @@ fn status_mib(key: &str) -> Option<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_estimate_covers_the_measured_peaks_and_grows_linearly() {
+        // The measured peaks at N_t = 8192 (see BYTES_PER_INTERVAL_BLOCK).
+        assert!(estimate_mib(8192, 4, 4) >= 420.0);
+        assert!(estimate_mib(8192, 2, 2) >= 71.0);
+        let (a, b) = (
+            estimate_mib(1000, 2, 2) - 64.0,
+            estimate_mib(2000, 2, 2) - 64.0,
+        );
+        assert!((b / a - 2.0).abs() < 1e-12);
+    }
 
     #[test]
     #[cfg(target_os = "linux")]

@@ -234,6 +234,21 @@ pub fn transcribe_weighted(
 ) -> Result<Transcription<ModelDynamics>, Error> {
     let nt = grid.nt.unwrap_or(spec.nt);
     let nk = grid.nk.unwrap_or(spec.nk);
+    // A grid that cannot fit is refused with the estimate, not attempted
+    // (an allocation that fails aborts the process).
+    let (nd, nc) = (model.chain.coordinates.len(), model.actuation.names.len());
+    let estimate = crate::memory::estimate_mib(nt.max(nk), nd, nc);
+    if let Some(available) = crate::memory::available_mib() {
+        if estimate > available {
+            return Err(Error::NoMemory {
+                nt,
+                estimate_mib: estimate,
+                per_interval: (estimate - crate::memory::estimate_mib(0, nd, nc)) * 1024.0 * 1024.0
+                    / nt.max(nk).max(1) as f64,
+                available_mib: available,
+            });
+        }
+    }
     let dynamics = ModelDynamics::new(model.chain.clone(), model.actuation.clone());
     let mut b = ProblemBuilder::new(dynamics, spec.duration, nt, nk)?;
     for &(c, w) in weights {

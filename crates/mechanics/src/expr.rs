@@ -11,6 +11,7 @@ pub fn eval(text: &str) -> Result<f64, String> {
     let mut p = Parser {
         s: text.as_bytes(),
         i: 0,
+        depth: 0,
     };
     let v = p.sum()?;
     p.skip_ws();
@@ -30,7 +31,12 @@ pub fn eval(text: &str) -> Result<f64, String> {
 struct Parser<'a> {
     s: &'a [u8],
     i: usize,
+    /// Signs and parentheses open: bounded, so that no text can exhaust the stack.
+    depth: usize,
 }
+
+/// The deepest nesting of signs and parentheses an expression may have.
+const MAX_DEPTH: usize = 64;
 
 impl Parser<'_> {
     fn skip_ws(&mut self) {
@@ -69,10 +75,25 @@ impl Parser<'_> {
         }
         Ok(v)
     }
+    fn nested<T>(
+        &mut self,
+        inner: impl FnOnce(&mut Self) -> Result<T, String>,
+    ) -> Result<T, String> {
+        self.depth += 1;
+        if self.depth > MAX_DEPTH {
+            return Err(format!(
+                "more than {MAX_DEPTH} nested signs or parentheses at character {}",
+                self.i + 1
+            ));
+        }
+        let v = inner(self);
+        self.depth -= 1;
+        v
+    }
     fn unary(&mut self) -> Result<f64, String> {
         if self.peek() == Some(b'-') {
             self.i += 1;
-            return Ok(-self.unary()?);
+            return Ok(-self.nested(Self::unary)?);
         }
         let v = self.atom()?;
         Ok(if self.keyword("deg") {
@@ -85,7 +106,7 @@ impl Parser<'_> {
         match self.peek() {
             Some(b'(') => {
                 self.i += 1;
-                let v = self.sum()?;
+                let v = self.nested(Self::sum)?;
                 if self.peek() != Some(b')') {
                     return Err(format!("expected ')' at character {}", self.i + 1));
                 }
@@ -130,6 +151,15 @@ mod tests {
         assert_eq!(eval("400e3 * 4.5e-4").unwrap(), 400e3 * 4.5e-4);
         assert_eq!(eval("1.5e-3+2").unwrap(), 2.0015);
         assert_eq!(eval("-(1 - 3) * 2").unwrap(), 4.0);
+    }
+
+    #[test]
+    fn deep_nesting_is_an_error_not_a_stack_overflow() {
+        let deep = format!("{}1{}", "(".repeat(100_000), ")".repeat(100_000));
+        assert!(eval(&deep).unwrap_err().contains("nested"));
+        assert!(eval(&"-".repeat(100_000)).unwrap_err().contains("nested"));
+        let fine = format!("{}1{}", "(".repeat(60), ")".repeat(60));
+        assert_eq!(eval(&fine), Ok(1.0));
     }
 
     #[test]

@@ -89,3 +89,127 @@ fn bad_grid_sizes_and_bounds_are_refused() {
     .unwrap_err();
     assert!(e.field.contains("upper"), "{e}");
 }
+
+/// Bad model files, each one edit of the shipped sagittal arm: the field
+/// named and a piece of the message expected. Every one must be an error
+/// value with a line (0 only where the file as a whole is at fault).
+#[test]
+fn a_table_of_bad_files_gives_the_expected_errors() {
+    let cases: &[(&str, &str, &str, &str, &str)] = &[
+        // (kind, text replaced, replacement, field, message piece)
+        (
+            "unknown key",
+            "mass = 1.1\n",
+            "mas = 1.1\n",
+            "segment[1].mas",
+            "did you mean \"mass\"?",
+        ),
+        (
+            "unknown top-level key",
+            "title = ",
+            "gravty = [0, -9.81]\ntitle = ",
+            "gravty",
+            "did you mean \"gravity\"?",
+        ),
+        (
+            "missing key",
+            "length = 0.32\n",
+            "",
+            "segment[1].length",
+            "needs the key \"length\"",
+        ),
+        (
+            "negative mass",
+            "mass = 1.1\n",
+            "mass = -1.1\n",
+            "segment[1].mass",
+            "-1.1",
+        ),
+        (
+            "zero length",
+            "length = 0.32",
+            "length = 0",
+            "segment[1].length",
+            "> 0 m",
+        ),
+        (
+            "text for a number",
+            "mass = 1.1\n",
+            "mass = \"heavy\"\n",
+            "segment[1].mass",
+            "\"heavy\" is not a number",
+        ),
+        (
+            "bad expression",
+            "\"3*pi/4\"",
+            "\"3*pie/4\"",
+            "problem.restriction[0].upper",
+            "3*pie/4",
+        ),
+        (
+            "infinite number",
+            "mass = 1.1\n",
+            "mass = inf\n",
+            "segment[1].mass",
+            "finite",
+        ),
+        ("N_t < 1", "nt = 32", "nt = 0", "problem.nt", ">= 1"),
+        ("N_k < 2", "nk = 33", "nk = 1", "problem.nk", ""),
+        (
+            "T <= 0",
+            "duration = 0.5",
+            "duration = -1",
+            "problem.duration",
+            "T > 0",
+        ),
+        (
+            "lower > upper",
+            "lower = -3.98",
+            "lower = 14",
+            "actuator[0].lower",
+            "exceeds upper bound",
+        ),
+        (
+            "unknown coordinate",
+            "terms = { elbow = 1.0 }",
+            "terms = { elbw = 1.0 }",
+            "problem.restriction[0].terms",
+            "did you mean \"elbow\"",
+        ),
+        (
+            "duplicate name",
+            "name = \"forearm\"",
+            "name = \"upper_arm\"",
+            "segment[1].name",
+            "used twice",
+        ),
+        (
+            "unknown criterion",
+            "\"qv\"]",
+            "\"qx\"]",
+            "problem.criteria",
+            "did you mean \"qj\"?",
+        ),
+        (
+            "bad station",
+            "at = \"end\"",
+            "at = \"ende\"",
+            "problem.condition[1].at",
+            "found \"ende\"",
+        ),
+        ("syntax", "nt = 32", "nt = [32", "(syntax)", "expected"),
+    ];
+    let base = arm_text();
+    for &(kind, from, to, field, piece) in cases {
+        assert!(base.contains(from), "{kind}: the edit does not apply");
+        let text = base.replacen(from, to, 1);
+        let e = match parse(Path::new("arm.toml"), &text) {
+            Ok(_) => panic!("{kind}: accepted"),
+            Err(e) => e,
+        };
+        assert_eq!(e.field, field, "{kind}: {e}");
+        assert!(e.message.contains(piece), "{kind}: {e}");
+        assert!(e.line > 0 && e.column > 0, "{kind}: no position in {e}");
+        assert!(e.to_string().starts_with("arm.toml:"), "{kind}: {e}");
+    }
+}

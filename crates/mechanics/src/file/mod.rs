@@ -192,7 +192,13 @@ impl Ctx<'_> {
                 Err(self.err(at, field, format!("expected a finite number, found {x}")))
             }
             Num::Int(i) => Ok(*i as f64),
-            Num::Text(t) => expr::eval(t).map_err(|e| self.err(at, field, e)),
+            Num::Text(t) => expr::eval(t).map_err(|e| {
+                self.err(
+                    at,
+                    field,
+                    format!("\"{t}\" is not a number or an expression of numbers: {e}"),
+                )
+            }),
         }
     }
 
@@ -269,6 +275,77 @@ fn unique(
     Ok(())
 }
 
+/// The table that `offset` lies in, as a field path: `segment[1]` for the
+/// second `[[segment]]`, `problem` for `[problem]`, `` at the top.
+fn table_path(text: &str, offset: usize) -> String {
+    let upto = &text[..text[offset.min(text.len())..]
+        .find('\n')
+        .map_or(text.len(), |i| offset.min(text.len()) + i)];
+    let headers: Vec<&str> = upto
+        .lines()
+        .map(str::trim)
+        .filter(|l| l.starts_with('['))
+        .collect();
+    let Some(last) = headers.last() else {
+        return String::new();
+    };
+    let name = |h: &str| h.trim_matches(|c| c == '[' || c == ']').trim().to_string();
+    if last.starts_with("[[") {
+        let index = headers.iter().filter(|h| **h == *last).count() - 1;
+        format!("{}[{index}]", name(last))
+    } else {
+        name(last)
+    }
+}
+
+/// The field and message of a TOML or serde error: unknown and missing
+/// keys get their table's path and, for an unknown key, the closest known one.
+fn describe_toml_error(text: &str, offset: usize, message: &str) -> (String, String) {
+    let within = |key: &str| {
+        let table = table_path(text, offset);
+        if table.is_empty() {
+            key.to_string()
+        } else {
+            format!("{table}.{key}")
+        }
+    };
+    let quoted = |m: &str| -> Vec<String> {
+        m.split('`')
+            .enumerate()
+            .filter(|(i, _)| i % 2 == 1)
+            .map(|(_, s)| s.to_string())
+            .collect()
+    };
+    if let Some(rest) = message.strip_prefix("unknown field ") {
+        let names = quoted(rest);
+        if let Some((key, known)) = names.split_first() {
+            let hint = did_you_mean(key, known.iter().map(String::as_str));
+            return (within(key), format!("unknown key \"{key}\"; {hint}"));
+        }
+    }
+    if let Some(rest) = message.strip_prefix("missing field ") {
+        if let Some(key) = quoted(rest).first() {
+            let table = table_path(text, offset);
+            let place = if table.is_empty() {
+                "the file".to_string()
+            } else {
+                table
+            };
+            return (within(key), format!("{place} needs the key \"{key}\""));
+        }
+    }
+    // The TOML parser has no words for some inputs (a file that ends at
+    // `upper = `): the position is all it gives.
+    let message = match message.trim() {
+        "" if offset >= text.trim_end().len() => {
+            "the file ends where a value is expected".to_string()
+        }
+        "" => "invalid TOML here".to_string(),
+        m => m.to_string(),
+    };
+    ("(syntax)".into(), message)
+}
+
 /// Reads and validates a model file.
 pub fn load(path: &Path) -> Result<ModelFile, ModelError> {
     let text = std::fs::read_to_string(path).map_err(|e| ModelError {
@@ -286,8 +363,8 @@ pub fn parse(path: &Path, text: &str) -> Result<ModelFile, ModelError> {
     let ctx = Ctx { file: path, text };
     let spec: FileSpec = toml::from_str(text).map_err(|e| {
         let offset = e.span().map_or(0, |s| s.start);
-        let message = e.message().to_string();
-        let mut err = ctx.err(offset, "(syntax)", message);
+        let (field, message) = describe_toml_error(text, offset, e.message());
+        let mut err = ctx.err(offset, field, message);
         if offset == 0 {
             err.line = 0;
             err.column = 0;
