@@ -35,6 +35,7 @@
 pub mod backends;
 pub mod compare;
 pub mod derived;
+pub mod diagnose;
 pub mod export;
 pub mod memory;
 pub mod model;

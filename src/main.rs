@@ -346,6 +346,9 @@ fn run(cli: Cli) -> Result<ExitCode> {
             for w in &r.warnings {
                 println!("  warning: {w}");
             }
+            for d in &r.diagnostics {
+                println!("  diagnostic: {d}");
+            }
             // The page first: solution.json, written last, marks a finished case.
             let page = optcon::report::solve_page(&file, &solved, &sf.versions);
             let report = optcon::report::write_page(&out, "report.html", &page)?;

@@ -140,6 +140,10 @@ pub struct Run {
     /// Findings about the data or the optimum (inconsistent boundary data, a
     /// degenerate optimum, a pulling ground).
     pub warnings: Vec<String>,
+    /// For a solve that did not converge: what was wrong at its last
+    /// iterate, in the model's terms (the worst violated constraints, the
+    /// controls on their bounds) and a hint. Empty for a success.
+    pub diagnostics: Vec<String>,
     /// The constraint tolerance the backend was given (the asked one, or
     /// the round-off floor of the rows where that is larger).
     pub constraint_tolerance: Option<f64>,
@@ -410,6 +414,13 @@ pub fn solve_case_from(case: &Case, start: Option<&Solved>) -> Result<Solved, Er
         force_norm: tfe::outputs::force_norm(costs[0], g.duration),
         outputs: BTreeMap::new(),
         warnings: crate::derived::data_warnings(case.model, &spec, g.nt),
+        diagnostics: crate::diagnose::diagnose(
+            &problem,
+            case.model,
+            &solution.x,
+            solution.status.kind,
+            options.constraint_tolerance.unwrap_or(1e-6),
+        ),
         constraint_tolerance: None,
         starts,
         distinct_optima: optima.len(),

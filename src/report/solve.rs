@@ -278,6 +278,9 @@ pub fn solve_page(model: &ModelFile, solved: &Solved, versions: &str) -> Page {
                 run.status
             )));
         }
+        for d in &run.diagnostics {
+            s.push(Block::Warning(d.clone()));
+        }
         for w in &run.warnings {
             s.push(Block::Warning(w.clone()));
         }

@@ -325,6 +325,9 @@ fn print_run(r: &Run) {
     for w in &r.warnings {
         println!("    warning: {w}");
     }
+    for d in &r.diagnostics {
+        println!("    diagnostic: {d}");
+    }
     if r.distinct_optima > 1 {
         println!(
             "    {} distinct local optima among {} starts; the best is kept",
