@@ -37,6 +37,7 @@ pub mod compare;
 pub mod derived;
 pub mod diagnose;
 pub mod export;
+pub mod interrupt;
 pub mod memory;
 pub mod model;
 pub mod progress;

@@ -69,6 +69,11 @@ enum Command {
         /// Iteration limit.
         #[arg(long, default_value_t = 3000)]
         max_iter: usize,
+        /// Stop after this many seconds (Ipopt: CPU seconds) and write the
+        /// last iterate with the status `time_limit`. Ctrl-C stops likewise
+        /// (status `user_stop`); a second Ctrl-C ends at once.
+        #[arg(long, value_name = "SECONDS")]
+        time_limit: Option<f64>,
         /// A native option of the backend, NAME=VALUE (repeatable), e.g. mu_strategy=adaptive.
         #[arg(long = "option")]
         native: Vec<String>,
@@ -248,6 +253,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
             starts,
             tol,
             max_iter,
+            time_limit,
             native,
             out,
             verbose,
@@ -285,10 +291,17 @@ fn run(cli: Cli) -> Result<ExitCode> {
                         })?,
                 ),
             };
+            if let Some(t) = time_limit {
+                if !(t.is_finite() && t > 0.0) {
+                    bail!("--time-limit {t}: expected a number of seconds > 0");
+                }
+            }
+            optcon::interrupt::install().context("installing the Ctrl-C handler")?;
             let mut options = Options {
                 tolerance: tol,
                 constraint_tolerance: Some(1e-8),
                 max_iterations: Some(max_iter),
+                max_wall_time: time_limit,
                 ..Options::default()
             };
             for item in &native {
@@ -454,7 +467,7 @@ fn sweep(
     let mut pending: Vec<usize> = Vec::new();
     for &k in &mine {
         let c = &all[k];
-        if out.join(c.label()).join("solution.json").exists() {
+        if case_finished(&out.join(c.label())) {
             if !quiet {
                 eprintln!("[{}/{}] {c}: already solved, skipped", k + 1, all.len());
             }
@@ -477,8 +490,11 @@ fn sweep(
     let mut done = 0;
     let mut failed = 0;
     let mut queue = pending.into_iter();
+    // Ctrl-C or SIGTERM: the running cases (which get the signal too) stop
+    // and write their last iterates; no new case starts.
+    optcon::interrupt::install().context("installing the Ctrl-C handler")?;
     loop {
-        while running.len() < jobs {
+        while running.len() < jobs && !optcon::interrupt::requested() {
             let Some(k) = queue.next() else { break };
             let c = &all[k];
             let mut cmd = std::process::Command::new(&exe);
@@ -542,6 +558,10 @@ fn sweep(
     }
 
     bar.clear();
+    let unstarted = queue.count();
+    if unstarted > 0 {
+        eprintln!("interrupted: {unstarted} cases not started; run the same command again to resume");
+    }
     let covered: Vec<&optcon::sweep::SweepCase> = mine.iter().map(|&k| &all[k]).collect();
     let missing = match shard {
         Some(s) => summarise(out, plan, &covered, &s.summary_name(), false)?,
@@ -552,6 +572,16 @@ fn sweep(
     } else {
         ExitCode::SUCCESS
     })
+}
+
+/// Whether a case's folder holds its result: a `solution.json` (written
+/// last) of a solve that was not interrupted (`user_stop` is solved again).
+fn case_finished(dir: &std::path::Path) -> bool {
+    let Ok(bytes) = std::fs::read(dir.join("solution.json")) else {
+        return false;
+    };
+    serde_json::from_slice::<serde_json::Value>(&bytes)
+        .is_ok_and(|v| v["run"]["status"].as_str().is_some_and(|s| s != "user_stop"))
 }
 
 /// `optcon sweep merge DIR`: the summary over every case of DIR's plan.

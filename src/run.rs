@@ -319,17 +319,21 @@ pub fn solve_case_from(case: &Case, start: Option<&Solved>) -> Result<Solved, Er
         };
         let mut quiet = nlp::NoObserver;
         let mut display;
-        let observer: &mut dyn nlp::Observer =
+        let inner: &mut dyn nlp::Observer =
             if crate::progress::SolveDisplay::shows_anything(case.progress) {
                 display = crate::progress::SolveDisplay::new(case.progress, solving, prefix);
                 &mut display
             } else {
                 &mut quiet
             };
+        // Ctrl-C or SIGTERM (once the handler is installed) stops the solve
+        // at its next iteration; its last iterate is the result.
+        let mut interruptible = crate::interrupt::Interruptible { inner };
+        let observer: &mut dyn nlp::Observer = &mut interruptible;
         let s = match &duals {
             Some(m) => {
                 let tried = solver.solve_warm(&problem, &warm_options, observer, m)?;
-                if tried.status.kind.is_success() {
+                if tried.status.kind.is_success() || crate::interrupt::requested() {
                     tried
                 } else {
                     notes.push(format!(
@@ -368,6 +372,9 @@ pub fn solve_case_from(case: &Case, start: Option<&Solved>) -> Result<Solved, Er
         }
         if first.is_none() {
             first = Some(s);
+        }
+        if crate::interrupt::requested() {
+            break;
         }
     }
     let peak_rss_mib = crate::memory::peak_mib();

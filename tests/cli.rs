@@ -488,3 +488,98 @@ fn a_killed_sweep_resumes_without_rewriting_finished_cases() {
     assert_eq!(summary_cases(&dir.join("sweep.json")).len(), 8);
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// `optcon solve` of the sagittal arm at N_t = 2048 with the SQP (about 50 s
+/// to the end in a release build), iterations printed, into `dir`.
+fn slow_solve(dir: &std::path::Path, extra: &[&str]) -> std::process::Child {
+    optcon()
+        .args([
+            "solve",
+            "models/arm_sagittal.toml",
+            "--backend",
+            "sqp",
+            "--nt",
+            "2048",
+            "--nk",
+            "2049",
+            "-v",
+            "--out",
+        ])
+        .arg(dir)
+        .args(extra)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
+fn written_status(dir: &std::path::Path) -> (String, u64) {
+    let v: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("solution.json")).unwrap()).unwrap();
+    (
+        v["run"]["status"].as_str().unwrap().to_string(),
+        v["run"]["iterations"].as_u64().unwrap(),
+    )
+}
+
+#[test]
+fn ctrl_c_stops_a_solve_at_its_next_iteration_and_writes_the_last_iterate() {
+    use std::io::BufRead;
+    let dir = std::env::temp_dir().join(format!("optcon-interrupt-{}", std::process::id()));
+    std::fs::remove_dir_all(&dir).ok();
+    let mut child = slow_solve(&dir, &[]);
+    // Once the first iterations are printed (on standard error), Ctrl-C.
+    let stderr = child.stderr.take().unwrap();
+    let mut lines = std::io::BufReader::new(stderr).lines();
+    let mut seen = 0;
+    for line in lines.by_ref() {
+        let line = line.unwrap();
+        if line.trim_start().starts_with("1 ") {
+            seen += 1;
+            break;
+        }
+    }
+    assert_eq!(seen, 1, "no iteration printed");
+    let sent = std::time::Instant::now();
+    let kill = std::process::Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    let rest: Vec<String> = lines.map(|l| l.unwrap()).collect();
+    let status = child.wait().unwrap();
+    let stdout = std::io::read_to_string(child.stdout.take().unwrap()).unwrap();
+    assert!(stdout.contains("user_stop"), "{stdout}");
+    let took = sent.elapsed().as_secs_f64();
+    assert_eq!(status.code(), Some(1), "{}", rest.join("\n"));
+    assert!(took < 30.0, "{took:.1} s after Ctrl-C");
+    let (written, iterations) = written_status(&dir);
+    assert_eq!(written, "user_stop");
+    assert!(
+        iterations >= 1 && iterations < 20,
+        "{iterations} iterations"
+    );
+    for f in ["states.csv", "controls.csv", "motion.mot", "report.html"] {
+        assert!(dir.join(f).exists(), "{f} missing");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn a_time_limit_ends_with_its_status_and_the_last_iterate_written() {
+    let dir = std::env::temp_dir().join(format!("optcon-time-limit-{}", std::process::id()));
+    std::fs::remove_dir_all(&dir).ok();
+    let child = slow_solve(&dir, &["--time-limit", "1"]);
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let (written, iterations) = written_status(&dir);
+    assert_eq!(written, "time_limit");
+    assert!(iterations < 20, "{iterations} iterations");
+    std::fs::remove_dir_all(&dir).ok();
+}

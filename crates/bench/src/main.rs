@@ -337,6 +337,10 @@ fn print_run(r: &Run) {
 }
 
 fn run(args: Args) -> Result<()> {
+    // Ctrl-C stops the solve under way at its next iteration and each one
+    // after it at its first (status user_stop): the tables and --json are
+    // still written. A second Ctrl-C ends at once.
+    optcon::interrupt::install().context("installing the Ctrl-C handler")?;
     let backends = parse_backends(&args.backend).map_err(anyhow::Error::msg)?;
     let only: Option<Criterion> = match args.criterion.as_str() {
         "all" => None,
