@@ -397,6 +397,7 @@ mod tests {
             force_norm: 0.0,
             outputs: BTreeMap::new(),
             warnings: Vec::new(),
+            diagnostics: Vec::new(),
             constraint_tolerance: None,
             starts: 1,
             distinct_optima: 1,

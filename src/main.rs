@@ -560,7 +560,9 @@ fn sweep(
     bar.clear();
     let unstarted = queue.count();
     if unstarted > 0 {
-        eprintln!("interrupted: {unstarted} cases not started; run the same command again to resume");
+        eprintln!(
+            "interrupted: {unstarted} cases not started; run the same command again to resume"
+        );
     }
     let covered: Vec<&optcon::sweep::SweepCase> = mine.iter().map(|&k| &all[k]).collect();
     let missing = match shard {
@@ -580,8 +582,11 @@ fn case_finished(dir: &std::path::Path) -> bool {
     let Ok(bytes) = std::fs::read(dir.join("solution.json")) else {
         return false;
     };
-    serde_json::from_slice::<serde_json::Value>(&bytes)
-        .is_ok_and(|v| v["run"]["status"].as_str().is_some_and(|s| s != "user_stop"))
+    serde_json::from_slice::<serde_json::Value>(&bytes).is_ok_and(|v| {
+        v["run"]["status"]
+            .as_str()
+            .is_some_and(|s| s != "user_stop")
+    })
 }
 
 /// `optcon sweep merge DIR`: the summary over every case of DIR's plan.

@@ -556,10 +556,7 @@ fn ctrl_c_stops_a_solve_at_its_next_iteration_and_writes_the_last_iterate() {
     assert!(took < 30.0, "{took:.1} s after Ctrl-C");
     let (written, iterations) = written_status(&dir);
     assert_eq!(written, "user_stop");
-    assert!(
-        iterations >= 1 && iterations < 20,
-        "{iterations} iterations"
-    );
+    assert!((1..20).contains(&iterations), "{iterations} iterations");
     for f in ["states.csv", "controls.csv", "motion.mot", "report.html"] {
         assert!(dir.join(f).exists(), "{f} missing");
     }
