@@ -198,6 +198,34 @@ fn a_table_of_bad_files_gives_the_expected_errors() {
             "found \"ende\"",
         ),
         ("syntax", "nt = 32", "nt = [32", "(syntax)", "expected"),
+        (
+            "a fraction for a count",
+            "nk = 33",
+            "nk = 33.5",
+            "problem.nk",
+            "expected an integer",
+        ),
+        (
+            "a count too large",
+            "nt = 32",
+            "nt = 99999999999999999999",
+            "problem.nt",
+            "too large",
+        ),
+        (
+            "no criteria",
+            "criteria = [\"cc\", \"ct\", \"qj\", \"qa\", \"qv\"]",
+            "criteria = []",
+            "problem.criteria",
+            "at least one",
+        ),
+        (
+            "negative inertia",
+            "inertia = \"2.0 * 0.25 * 0.25 / 12\"",
+            "inertia = -0.01",
+            "segment[0].inertia",
+            "< 0",
+        ),
     ];
     let base = arm_text();
     for &(kind, from, to, field, piece) in cases {

@@ -334,6 +334,28 @@ fn describe_toml_error(text: &str, offset: usize, message: &str) -> (String, Str
             return (within(key), format!("{place} needs the key \"{key}\""));
         }
     }
+    // A value of the wrong type: the key is the one its line assigns.
+    if message.starts_with("invalid type")
+        || message.starts_with("number too large")
+        || message.starts_with("invalid value")
+    {
+        let start = text[..offset.min(text.len())]
+            .rfind('\n')
+            .map_or(0, |i| i + 1);
+        let line = text[start..].lines().next().unwrap_or("");
+        if let Some((key, _)) = line.split_once('=') {
+            let key = key.trim();
+            if !key.is_empty() && key.chars().all(|c| c.is_alphanumeric() || c == '_') {
+                return (
+                    within(key),
+                    message
+                        .trim()
+                        .replace("i64", "an integer")
+                        .replace("usize", "an integer"),
+                );
+            }
+        }
+    }
     // The TOML parser has no words for some inputs (a file that ends at
     // `upper = `): the position is all it gives.
     let message = match message.trim() {

@@ -243,6 +243,16 @@ pub(super) fn criteria(
     field: &str,
     list: &[String],
 ) -> Result<Vec<String>, ModelError> {
+    if list.is_empty() {
+        return Err(ctx.err(
+            at,
+            field,
+            format!(
+                "an empty list: name at least one of {}",
+                CRITERIA.join(", ")
+            ),
+        ));
+    }
     for c in list {
         if !CRITERIA.contains(&c.as_str()) {
             return Err(ctx.err(
