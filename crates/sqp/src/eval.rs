@@ -43,19 +43,33 @@ pub(crate) struct Evaluator<'a> {
     jac_rows: Vec<usize>,
     pub scaling: Scaling,
     lambda: Vec<f64>,
+    /// The message of the first panic caught in a callback.
+    pub panicked: Option<String>,
 }
 
-fn guarded<T>(what: &str, f: impl FnOnce() -> Result<T, EvalError>) -> Result<T, String> {
+/// The message of a caught panic.
+pub(crate) fn panic_text(panic: &(dyn std::any::Any + Send)) -> String {
+    panic
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| panic.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "unknown panic".into())
+}
+
+/// Runs one callback: its `Err` as a message, a panic as a message that
+/// `panicked` keeps too.
+fn guarded<T>(
+    what: &str,
+    panicked: &mut Option<String>,
+    f: impl FnOnce() -> Result<T, EvalError>,
+) -> Result<T, String> {
     match catch_unwind(AssertUnwindSafe(f)) {
         Ok(Ok(v)) => Ok(v),
         Ok(Err(e)) => Err(format!("{what} failed: {e}")),
         Err(panic) => {
-            let text = panic
-                .downcast_ref::<&str>()
-                .map(|s| s.to_string())
-                .or_else(|| panic.downcast_ref::<String>().cloned())
-                .unwrap_or_else(|| "unknown panic".into());
-            Err(format!("{what} panicked: {text}"))
+            let message = format!("{what} panicked: {}", panic_text(&*panic));
+            panicked.get_or_insert_with(|| message.clone());
+            Err(message)
         }
     }
 }
@@ -75,20 +89,24 @@ impl<'a> Evaluator<'a> {
                 rows: vec![1.0; nlp.n_constraints()],
             },
             lambda: vec![0.0; nlp.n_constraints()],
+            panicked: None,
         }
     }
 
-    fn timed<T>(&mut self, f: impl FnOnce(&dyn Nlp) -> Result<T, String>) -> Result<T, String> {
+    fn timed<T>(
+        &mut self,
+        f: impl FnOnce(&dyn Nlp, &mut Option<String>) -> Result<T, String>,
+    ) -> Result<T, String> {
         let start = Instant::now();
-        let out = f(self.nlp);
+        let out = f(self.nlp, &mut self.panicked);
         self.time += start.elapsed();
         out
     }
 
     /// Unscaled `f(x)`.
     pub fn objective(&mut self, x: &[f64]) -> Result<f64, String> {
-        self.timed(|nlp| {
-            let f = guarded("objective", || nlp.objective(x))?;
+        self.timed(|nlp, panicked| {
+            let f = guarded("objective", panicked, || nlp.objective(x))?;
             finite("objective", &[f])?;
             Ok(f)
         })
@@ -96,24 +114,24 @@ impl<'a> Evaluator<'a> {
 
     /// Unscaled `∇f(x)`.
     pub fn gradient(&mut self, x: &[f64], out: &mut [f64]) -> Result<(), String> {
-        self.timed(|nlp| {
-            guarded("gradient", || nlp.gradient(x, out))?;
+        self.timed(|nlp, panicked| {
+            guarded("gradient", panicked, || nlp.gradient(x, out))?;
             finite("gradient", out)
         })
     }
 
     /// Unscaled `g(x)`.
     pub fn constraints(&mut self, x: &[f64], out: &mut [f64]) -> Result<(), String> {
-        self.timed(|nlp| {
-            guarded("constraints", || nlp.constraints(x, out))?;
+        self.timed(|nlp, panicked| {
+            guarded("constraints", panicked, || nlp.constraints(x, out))?;
             finite("constraints", out)
         })
     }
 
     /// Unscaled Jacobian values.
     pub fn jacobian(&mut self, x: &[f64], out: &mut [f64]) -> Result<(), String> {
-        self.timed(|nlp| {
-            guarded("Jacobian", || nlp.jacobian_values(x, out))?;
+        self.timed(|nlp, panicked| {
+            guarded("Jacobian", panicked, || nlp.jacobian_values(x, out))?;
             finite("Jacobian", out)
         })
     }
@@ -142,8 +160,10 @@ impl<'a> Evaluator<'a> {
         }
         let sigma = self.scaling.objective;
         let lambda = std::mem::take(&mut self.lambda);
-        let out = self.timed(|nlp| {
-            guarded("Hessian", || nlp.hessian_values(x, sigma, &lambda, out))?;
+        let out = self.timed(|nlp, panicked| {
+            guarded("Hessian", panicked, || {
+                nlp.hessian_values(x, sigma, &lambda, out)
+            })?;
             finite("Hessian", out)
         });
         self.lambda = lambda;

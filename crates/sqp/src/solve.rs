@@ -252,10 +252,17 @@ pub(crate) fn solve(
         qp_iterations: 0,
         factorizations: 0,
     };
+    // A panic in the model (caught by the evaluator) ends the solve with its
+    // message, whatever the solve was doing; an `Err` or a NaN at a trial
+    // point only rejects that point.
     macro_rules! fail {
         ($exit:expr, $msg:expr) => {{
-            outcome.exit = $exit;
-            outcome.message = $msg;
+            let (exit, message) = match eval.panicked.take() {
+                Some(panic) => (Exit::EvaluationError, panic),
+                None => ($exit, $msg),
+            };
+            outcome.exit = exit;
+            outcome.message = message;
             outcome.callback_time = eval.time;
             outcome.linear_time = kkt.time;
             outcome.factorizations = kkt.factorizations;
@@ -380,8 +387,18 @@ pub(crate) fn solve(
             step: step_norm,
             restoration: restoring,
         };
-        if let ControlFlow::Break(()) = observer.on_iteration(&info) {
-            fail!(Exit::UserStop, "stopped by the observer".into());
+        if let Some(panic) = eval.panicked.take() {
+            fail!(Exit::EvaluationError, panic);
+        }
+        match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            observer.on_iteration(&info)
+        })) {
+            Ok(ControlFlow::Break(())) => fail!(Exit::UserStop, "stopped by the observer".into()),
+            Ok(ControlFlow::Continue(())) => {}
+            Err(panic) => fail!(
+                Exit::EvaluationError,
+                format!("observer panicked: {}", crate::eval::panic_text(&*panic))
+            ),
         }
         if error <= settings.tol && unscaled_viol <= settings.constr_viol_tol {
             outcome.exit = Exit::Solved;
