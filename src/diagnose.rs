@@ -114,13 +114,13 @@ pub fn diagnose(
 }
 
 /// The model's names for the transcription's `q1`, `qdot2`, `c1`.
-struct Names {
+pub(crate) struct Names {
     coordinates: Vec<String>,
     controls: Vec<String>,
 }
 
 impl Names {
-    fn of(model: &ModelFile) -> Names {
+    pub(crate) fn of(model: &ModelFile) -> Names {
         Names {
             coordinates: model.chain.coordinates.clone(),
             controls: model.actuation.names.clone(),
@@ -136,7 +136,7 @@ impl Names {
 
     /// `text` with every whole word `q3`, `qdot3` or `c3` replaced by the
     /// model's name of that coordinate, rate or control.
-    fn rename(&self, text: &str) -> String {
+    pub(crate) fn rename(&self, text: &str) -> String {
         let mut out = String::with_capacity(text.len());
         let mut word = String::new();
         let flush = |word: &mut String, out: &mut String| {

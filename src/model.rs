@@ -321,7 +321,14 @@ pub fn transcribe_weighted(
             upper: vec![rb.upper],
         })?;
     }
-    Ok(b.build()?)
+    // The builder speaks of q1, qdot2, c1: the model's names instead.
+    let names = crate::diagnose::Names::of(model);
+    b.build().map_err(|e| {
+        Error::Problem(match e {
+            tfe::ProblemError::Invalid(m) => tfe::ProblemError::Invalid(names.rename(&m)),
+            tfe::ProblemError::IllPosed(m) => tfe::ProblemError::IllPosed(names.rename(&m)),
+        })
+    })
 }
 
 /// A point band's bounds in absolute coordinates (m), per component: a band

@@ -24,13 +24,13 @@ fn ill_posed_problems_are_refused_with_the_reason() {
             "a start outside a restriction",
             "q = { elbow = 0.0, shoulder = 0.0 }",
             "q = { elbow = 3.0, shoulder = 0.0 }",
-            "lies outside its restriction",
+            "boundary value elbow at station 0 = 3 lies outside its restriction",
         ),
         (
             "contradictory conditions",
             "[[problem.condition]]\nat = \"end\"",
             "[[problem.condition]]\nat = \"start\"\nq = { elbow = 1.0 }\n\n[[problem.condition]]\nat = \"end\"",
-            "prescribed twice, as 0 and as 1",
+            "elbow at station 0 is prescribed twice, as 0 and as 1",
         ),
         (
             // With zero end accelerations, 8 conditions beyond the start: 2 × 3 controls cannot meet them.

@@ -100,7 +100,9 @@ fn a_model_that_overflows_to_nan_ends_with_an_evaluation_error_naming_where() {
         assert_eq!(r.status, "evaluation_error", "{b}: {}", r.status_message);
         let text = r.diagnostics.join("\n");
         assert!(
-            text.contains("non-finite value") && text.contains("at q = "),
+            text.contains("non-finite value")
+                && text.contains("at q = ")
+                && text.contains("at interval 0, Gauss point 1"),
             "{b}: {text}"
         );
     }

@@ -150,7 +150,14 @@ impl<D: Dynamics> Nlp for Transcription<D> {
                 local_state(g, z, j, &p.weights, &mut l.q, &mut l.v, &mut l.a);
                 controls(g, z, p.control_interval, p.control_s, &mut l.c);
                 self.dynamics
-                    .inverse_dynamics(&l.q, &l.v, &l.a, &mut l.id)?;
+                    .inverse_dynamics(&l.q, &l.v, &l.a, &mut l.id)
+                    .map_err(|e| {
+                        EvalError(format!(
+                            "{e}, at interval {j}, Gauss point {} (t = {:.6} s)",
+                            (p0 + k) % 2 + 1,
+                            p.time
+                        ))
+                    })?;
                 for (i, r) in row.iter_mut().enumerate() {
                     let act: f64 = self.control_cols[i]
                         .iter()
@@ -171,7 +178,8 @@ impl<D: Dynamics> Nlp for Transcription<D> {
             let f = &self.station_constraints[ci].function;
             let n = f.n_outputs();
             self.station_state(z, j, &mut l);
-            f.eval(&l.q, &l.v, &mut out[row..row + n])?;
+            f.eval(&l.q, &l.v, &mut out[row..row + n])
+                .map_err(|e| EvalError(format!("{e}, at station {j}")))?;
             row += n;
         }
         for c in &self.collocation_constraints {
@@ -179,7 +187,11 @@ impl<D: Dynamics> Nlp for Transcription<D> {
             for (j, pts) in self.points.iter().enumerate() {
                 for p in pts {
                     local_state(g, z, j, &p.weights, &mut l.q, &mut l.v, &mut l.a);
-                    c.function.eval(&l.q, &l.v, &l.a, &mut out[row..row + n])?;
+                    c.function
+                        .eval(&l.q, &l.v, &l.a, &mut out[row..row + n])
+                        .map_err(|e| {
+                            EvalError(format!("{e}, at interval {j} (t = {:.6} s)", p.time))
+                        })?;
                     row += n;
                 }
             }
