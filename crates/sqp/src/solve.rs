@@ -255,11 +255,29 @@ pub(crate) fn solve(
     // A panic in the model (caught by the evaluator) ends the solve with its
     // message, whatever the solve was doing; an `Err` or a NaN at a trial
     // point only rejects that point.
+    // Iterates a million times farther out than the start when the QP or
+    // the line search gives up: the problem is unbounded, not hard (the
+    // factorisations fail near |x| = 1e12 on min −x₁ − x₂, well before the
+    // 1e20 of the divergence test).
+    let start_norm = inf_norm(&x0);
     macro_rules! fail {
         ($exit:expr, $msg:expr) => {{
+            let msg: String = $msg;
             let (exit, message) = match eval.panicked.take() {
                 Some(panic) => (Exit::EvaluationError, panic),
-                None => ($exit, $msg),
+                None if matches!($exit, Exit::QpFailed | Exit::LineSearchFailed)
+                    && inf_norm(&outcome.x) > DIVERGED * (1.0 + start_norm) =>
+                {
+                    (
+                        Exit::Diverging,
+                        format!(
+                            "iterates grew to |x| = {:.1e} from {start_norm:.1e} at the start: the problem may be unbounded ({})",
+                            inf_norm(&outcome.x),
+                            msg
+                        ),
+                    )
+                }
+                None => ($exit, msg),
             };
             outcome.exit = exit;
             outcome.message = message;
@@ -808,6 +826,10 @@ const MAX_RESTORATION: usize = 30;
 
 /// The ℓ1 weight of the violation in the restoration QPs (scaled units).
 const RESTORATION_PENALTY: f64 = 1e3;
+
+/// How much farther out than the start a failing solve's iterate must be
+/// to be called diverging.
+const DIVERGED: f64 = 1e6;
 
 /// Bounds of the augmentation ρ (scaled units).
 const RHO_MIN: f64 = 1.0;
