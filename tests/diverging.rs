@@ -69,7 +69,10 @@ fn an_unbounded_problem_is_never_reported_solved() {
             ..nlp::Options::default()
         };
         let s = solver.solve(&Unbounded, &options).unwrap();
-        eprintln!("{b}: {:?} after {} iterations, x = {:?}", s.status, s.iterations, s.x);
+        eprintln!(
+            "{b}: {:?} after {} iterations, x = {:?}",
+            s.status, s.iterations, s.x
+        );
         assert!(!s.status.kind.is_success(), "{b}: {:?}", s.status);
         if matches!(b, Backend::Ipopt | Backend::Sqp) {
             assert_eq!(s.status.kind, StatusKind::Diverging, "{b}: {:?}", s.status);
