@@ -249,6 +249,16 @@ pub fn transcribe_weighted(
             });
         }
     }
+    // A start state that moves a point a constraint holds still from t = 0
+    // cannot be met; refused unless the file says it knows.
+    if !spec.allow_inconsistent_start {
+        if let Some(first) = crate::derived::data_warnings(model, spec, nt).first() {
+            return Err(Error::Problem(tfe::ProblemError::IllPosed(format!(
+                "{}; to solve it anyway, as the thesis' gait does, set allow_inconsistent_start = true in [problem]",
+                first.trim_start_matches("inconsistent data: ")
+            ))));
+        }
+    }
     let dynamics = ModelDynamics::new(model.chain.clone(), model.actuation.clone());
     let mut b = ProblemBuilder::new(dynamics, spec.duration, nt, nk)?;
     for &(c, w) in weights {

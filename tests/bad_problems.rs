@@ -69,3 +69,27 @@ fn a_grid_beyond_the_machines_memory_is_refused_with_the_estimate() {
         "{e}"
     );
 }
+
+#[test]
+fn a_start_that_contradicts_a_point_constraint_is_refused_unless_the_file_allows_it() {
+    let gait = std::fs::read_to_string(optcon::resolve_model("gait")).unwrap();
+    let m = mechanics::parse(Path::new("gait.toml"), &gait).unwrap();
+    assert!(m.problem.allow_inconsistent_start);
+    transcribe(&m, &m.problem, Criterion::Ct, GridOverride::default())
+        .expect("the thesis' gait, as published, is posed");
+    let strict = gait.replacen(
+        "allow_inconsistent_start = true",
+        "allow_inconsistent_start = false",
+        1,
+    );
+    let m = mechanics::parse(Path::new("gait.toml"), &strict).unwrap();
+    let e = transcribe(&m, &m.problem, Criterion::Ct, GridOverride::default())
+        .map(|_| ())
+        .expect_err("an inconsistent start")
+        .to_string();
+    assert!(
+        e.contains("the prescribed start state moves the toe")
+            && e.contains("set allow_inconsistent_start = true"),
+        "{e}"
+    );
+}

@@ -126,6 +126,10 @@ pub struct ProblemSpec {
     pub control_bounds: bool,
     /// Whether `a = 0` is imposed at `t = 0` and `t = T`.
     pub zero_end_accelerations: bool,
+    /// Whether a start state that contradicts a point constraint held from
+    /// t = 0 (it moves the point the constraint holds still) is solved
+    /// anyway, with a warning, instead of being refused: the thesis' gait.
+    pub allow_inconsistent_start: bool,
     /// Prescribed states.
     pub conditions: Vec<Condition>,
     /// Linear restrictions in q at every station.
@@ -168,6 +172,7 @@ pub(super) struct ProblemFile {
     weights: Option<Weights>,
     control_bounds: Option<bool>,
     zero_end_accelerations: Option<bool>,
+    allow_inconsistent_start: Option<bool>,
     #[serde(default)]
     condition: Vec<Spanned<ConditionSpec>>,
     #[serde(default)]
@@ -418,6 +423,7 @@ pub(super) fn problem(
         weights: p.weights.unwrap_or_default(),
         control_bounds: p.control_bounds.unwrap_or(true),
         zero_end_accelerations: p.zero_end_accelerations.unwrap_or(false),
+        allow_inconsistent_start: p.allow_inconsistent_start.unwrap_or(false),
         conditions,
         restrictions,
         point_constraints: Vec::new(),
