@@ -77,10 +77,18 @@ pub struct Derived {
     pub series: Series,
 }
 
-/// Warnings about the problem data, before solving: a point constraint held
-/// over several stations from t = 0 while the prescribed start state moves
-/// that point.
+/// Warnings about the problem data, before solving: each of
+/// [`start_inconsistencies`], as a warning.
 pub fn data_warnings(model: &ModelFile, spec: &ProblemSpec, nt: usize) -> Vec<String> {
+    start_inconsistencies(model, spec, nt)
+        .into_iter()
+        .map(|w| format!("inconsistent data: {w}"))
+        .collect()
+}
+
+/// Point constraints held over several stations from t = 0 while the
+/// prescribed start state moves their point: what each one asks.
+pub fn start_inconsistencies(model: &ModelFile, spec: &ProblemSpec, nt: usize) -> Vec<String> {
     let chain = &model.chain;
     let mut out = Vec::new();
     let Some((q0, v0)) = start_state(spec, chain.n_dof()) else {
@@ -109,7 +117,7 @@ pub fn data_warnings(model: &ModelFile, spec: &ProblemSpec, nt: usize) -> Vec<St
         if speed * held_for > 10.0 * half_band.max(1e-12) {
             let point = &chain.points[pc.point].name;
             out.push(format!(
-                "inconsistent data: the prescribed start state moves the {point} at ({:.4}, {:.4}) m/s, but \"{}\" holds it within ±{half_band:.1e} m for {held_for:.4} s (stations {:?}): it must stop within the first interval, so cost and iterations grow as N_t grows",
+                "the prescribed start state moves the {point} at ({:.4}, {:.4}) m/s, but \"{}\" holds it within ±{half_band:.1e} m for {held_for:.4} s (stations {:?}): it must stop within the first interval, so cost and iterations grow as N_t grows",
                 v[0], v[1], pc.name, stations
             ));
         }

@@ -31,12 +31,6 @@ pub fn requested() -> bool {
     flag().load(Ordering::Relaxed)
 }
 
-/// Asks for a stop, as the signal does (for tests and callers that stop
-/// solves themselves).
-pub fn request() {
-    flag().store(true, Ordering::Relaxed);
-}
-
 /// An observer that stops the solve once a stop is asked for, and passes
 /// every iteration on to `inner` until then.
 pub struct Interruptible<'a> {

@@ -582,11 +582,12 @@ fn case_finished(dir: &std::path::Path) -> bool {
     let Ok(bytes) = std::fs::read(dir.join("solution.json")) else {
         return false;
     };
-    serde_json::from_slice::<serde_json::Value>(&bytes).is_ok_and(|v| {
-        v["run"]["status"]
-            .as_str()
-            .is_some_and(|s| s != "user_stop")
-    })
+    serde_json::from_slice::<serde_json::Value>(&bytes).is_ok_and(|v| !interrupted(&v))
+}
+
+/// Whether a `solution.json` is that of an interrupted solve.
+fn interrupted(solution: &serde_json::Value) -> bool {
+    solution["run"]["status"].as_str() == Some("user_stop")
 }
 
 /// `optcon sweep merge DIR`: the summary over every case of DIR's plan.
@@ -617,7 +618,7 @@ fn merge(dir: &std::path::Path) -> Result<ExitCode> {
 
 /// Prints the table of `cases`, read back from their result files, and
 /// writes `out/json_name` (and `out/sweep.html` with `page`); returns the
-/// labels of the cases without a result.
+/// labels of the cases without a result, or with an interrupted one.
 fn summarise(
     out: &std::path::Path,
     plan: &optcon::sweep::Plan,
@@ -646,6 +647,10 @@ fn summarise(
         };
         let v: serde_json::Value = serde_json::from_slice(&bytes)
             .with_context(|| format!("reading {}", file.display()))?;
+        if interrupted(&v) {
+            // Its last iterate is shown, but the case is still to be solved.
+            missing.push(c.label());
+        }
         let case = optcon::report::SweepCase::from_json(&c.label(), &v);
         println!(
             "{:<24} {:>6.3} {:>5} {:>5} {:<16} {:>5} {:>12.5e} {:>12.5e} {:>10.4}",

@@ -37,11 +37,16 @@ pub fn available_mib() -> Option<f64> {
 /// (6) 71 MiB, 252 bytes. 400 covers both.
 const BYTES_PER_INTERVAL_BLOCK: f64 = 400.0;
 
-/// The memory a solve on `nt` intervals with `nd` coordinates and `nc`
-/// controls is estimated to need (MiB), solver included.
+/// The bytes each interval of a grid with `nd` coordinates and `nc`
+/// controls is estimated to need, solver included.
+pub fn bytes_per_interval(nd: usize, nc: usize) -> f64 {
+    BYTES_PER_INTERVAL_BLOCK * ((2 * nd + nc) as f64).powi(2)
+}
+
+/// The memory a solve on `nt` intervals is estimated to need (MiB): 64 MiB
+/// for the process plus [`bytes_per_interval`] for each.
 pub fn estimate_mib(nt: usize, nd: usize, nc: usize) -> f64 {
-    let block = ((2 * nd + nc) as f64).powi(2);
-    64.0 + BYTES_PER_INTERVAL_BLOCK * block * nt as f64 / (1024.0 * 1024.0)
+    64.0 + bytes_per_interval(nd, nc) * nt as f64 / (1024.0 * 1024.0)
 }
 
 fn status_mib(key: &str) -> Option<f64> {

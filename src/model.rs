@@ -243,8 +243,7 @@ pub fn transcribe_weighted(
             return Err(Error::NoMemory {
                 nt,
                 estimate_mib: estimate,
-                per_interval: (estimate - crate::memory::estimate_mib(0, nd, nc)) * 1024.0 * 1024.0
-                    / nt.max(nk).max(1) as f64,
+                per_interval: crate::memory::bytes_per_interval(nd, nc),
                 available_mib: available,
             });
         }
@@ -252,10 +251,9 @@ pub fn transcribe_weighted(
     // A start state that moves a point a constraint holds still from t = 0
     // cannot be met; refused unless the file says it knows.
     if !spec.allow_inconsistent_start {
-        if let Some(first) = crate::derived::data_warnings(model, spec, nt).first() {
+        if let Some(first) = crate::derived::start_inconsistencies(model, spec, nt).first() {
             return Err(Error::Problem(tfe::ProblemError::IllPosed(format!(
-                "{}; to solve it anyway, as the thesis' gait does, set allow_inconsistent_start = true in [problem]",
-                first.trim_start_matches("inconsistent data: ")
+                "{first}; to solve it anyway, as the thesis' gait does, set allow_inconsistent_start = true in [problem]"
             ))));
         }
     }

@@ -285,13 +285,9 @@ fn quiet_and_verbose_conflict() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("cannot be used with"));
 }
 
-/// `optcon sweep` on the small horizontal arm (SQP, N_t = 8) over N_k with
-/// extra flags and environment variables, into `dir`.
-fn small_sweep(
-    dir: &std::path::Path,
-    flags: &[&str],
-    env: &[(&str, &str)],
-) -> std::process::Output {
+/// `optcon sweep` on the small horizontal arm (SQP, N_t = 8, one case at a
+/// time) over N_k = `set`, into `dir`.
+fn sweep_command(dir: &std::path::Path, set: &str) -> Command {
     let mut cmd = optcon();
     cmd.args([
         "sweep",
@@ -301,14 +297,24 @@ fn small_sweep(
         "--nt",
         "8",
         "--set",
-        "nk=5,9,13",
+        set,
         "--jobs",
         "1",
         "--out",
     ])
     .arg(dir)
-    .args(flags)
     .current_dir(env!("CARGO_MANIFEST_DIR"));
+    cmd
+}
+
+/// [`sweep_command`] over N_k = 5, 9, 13 with extra flags and environment variables.
+fn small_sweep(
+    dir: &std::path::Path,
+    flags: &[&str],
+    env: &[(&str, &str)],
+) -> std::process::Output {
+    let mut cmd = sweep_command(dir, "nk=5,9,13");
+    cmd.args(flags);
     for (k, v) in env {
         cmd.env(k, v);
     }
@@ -384,6 +390,18 @@ fn a_sharded_sweep_runs_each_case_once_and_merges_into_one_study() {
         ["nk=5", "nk=9", "nk=13"]
     );
     assert!(dir.join("sweep.html").exists());
+    // A case whose solve was interrupted is still to be solved.
+    let file = dir.join("nk=9").join("solution.json");
+    let mut v: serde_json::Value = serde_json::from_slice(&std::fs::read(&file).unwrap()).unwrap();
+    v["run"]["status"] = "user_stop".into();
+    std::fs::write(&file, serde_json::to_vec(&v).unwrap()).unwrap();
+    let interrupted = merge(&dir);
+    assert_eq!(interrupted.status.code(), Some(1));
+    assert!(
+        String::from_utf8_lossy(&interrupted.stderr).contains("no result yet: nk=9"),
+        "{}",
+        String::from_utf8_lossy(&interrupted.stderr)
+    );
     // Another sweep into the same folder is refused, and nothing is solved.
     let other = small_sweep(&dir, &["--criterion", "ct"], &[]);
     assert_eq!(other.status.code(), Some(2));
@@ -399,23 +417,9 @@ fn a_sharded_sweep_runs_each_case_once_and_merges_into_one_study() {
 fn a_killed_sweep_resumes_without_rewriting_finished_cases() {
     let dir = std::env::temp_dir().join(format!("optcon-sweep-killed-{}", std::process::id()));
     std::fs::remove_dir_all(&dir).ok();
-    let mut sweep = optcon()
-        .args([
-            "sweep",
-            "models/arm_horizontal_small.toml",
-            "--backend",
-            "sqp",
-            "--nt",
-            "8",
-            "--set",
-            "nk=5,6,7,8,9,10,11,12",
-            "--jobs",
-            "1",
-            "--quiet",
-            "--out",
-        ])
-        .arg(&dir)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
+    const SET: &str = "nk=5,6,7,8,9,10,11,12";
+    let mut sweep = sweep_command(&dir, SET)
+        .arg("--quiet")
         .stdout(std::process::Stdio::null())
         .stderr(std::process::Stdio::null())
         .spawn()
@@ -447,24 +451,7 @@ fn a_killed_sweep_resumes_without_rewriting_finished_cases() {
         "{} finished",
         finished.len()
     );
-    let again = optcon()
-        .args([
-            "sweep",
-            "models/arm_horizontal_small.toml",
-            "--backend",
-            "sqp",
-            "--nt",
-            "8",
-            "--set",
-            "nk=5,6,7,8,9,10,11,12",
-            "--jobs",
-            "1",
-            "--out",
-        ])
-        .arg(&dir)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .unwrap();
+    let again = sweep_command(&dir, SET).output().unwrap();
     assert!(
         again.status.success(),
         "{}",

@@ -5,8 +5,8 @@
 //! process-wide lock; SLSQP and the SQP say they are and run in parallel.
 
 mod common;
-use common::{available_backends, model, options};
-use optcon::{solve_case, Backend, Case, GridOverride, Run};
+use common::{available_backends, model, options, solve_run};
+use optcon::{Backend, Run};
 use tfe::Criterion;
 
 /// Threads per core of this machine, at least.
@@ -20,22 +20,7 @@ const CASES: [(&str, Criterion); 2] = [
 ];
 
 fn solve(backend: Backend, name: &str, criterion: Criterion) -> Run {
-    let m = model(name);
-    let case = Case {
-        model: &m,
-        variant: None,
-        criterion,
-        backend,
-        grid: GridOverride {
-            nt: Some(8),
-            nk: Some(9),
-        },
-        starts: 1,
-        options: options(),
-        progress: optcon::progress::Progress::Quiet,
-        force: false,
-    };
-    solve_case(&case).unwrap().run
+    solve_run(&model(name), None, criterion, backend, 8, options())
 }
 
 #[test]

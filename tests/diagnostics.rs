@@ -3,8 +3,8 @@
 //! its last iterate.
 
 mod common;
-use common::{available_backends, options, reference_backend};
-use optcon::{solve_case, Backend, Case, GridOverride, Run};
+use common::{available_backends, options, reference_backend, solve_run};
+use optcon::{Backend, Run};
 use std::path::Path;
 use tfe::Criterion;
 
@@ -14,30 +14,7 @@ fn solve(
     backend: Backend,
     options: nlp::Options,
 ) -> Run {
-    let v = variant.map(|name| {
-        model
-            .problem
-            .variants
-            .iter()
-            .find(|v| v.name == name)
-            .unwrap()
-            .clone()
-    });
-    let case = Case {
-        model,
-        variant: v.as_ref(),
-        criterion: Criterion::Cc,
-        backend,
-        grid: GridOverride {
-            nt: Some(16),
-            nk: Some(17),
-        },
-        starts: 1,
-        options,
-        progress: optcon::progress::Progress::Quiet,
-        force: false,
-    };
-    solve_case(&case).unwrap().run
+    solve_run(model, variant, Criterion::Cc, backend, 16, options)
 }
 
 fn arm_text() -> String {

@@ -5,27 +5,12 @@
 //! some of the QP starting points tried while mending that.
 
 mod common;
-use common::{available_backends, model, options};
-use optcon::{solve_case, Backend, Case, GridOverride, Run};
+use common::{available_backends, model, options, solve_run};
+use optcon::{Backend, Run};
 use tfe::Criterion;
 
 fn solve(backend: Backend, name: &str, criterion: Criterion, nt: usize) -> Run {
-    let m = model(name);
-    let case = Case {
-        model: &m,
-        variant: None,
-        criterion,
-        backend,
-        grid: GridOverride {
-            nt: Some(nt),
-            nk: Some(nt + 1),
-        },
-        starts: 1,
-        options: options(),
-        progress: optcon::progress::Progress::Quiet,
-        force: false,
-    };
-    solve_case(&case).unwrap().run
+    solve_run(&model(name), None, criterion, backend, nt, options())
 }
 
 /// The SQP solves, and agrees with Ipopt (where this build has it) to 1e-6.

@@ -56,3 +56,39 @@ impl Lcg {
 pub fn reference_backend() -> Vec<Backend> {
     available_backends().into_iter().take(1).collect()
 }
+
+/// The record of one solve of `model` (its `variant`, if named) under
+/// `criterion` with `backend` on N_t = `nt`, N_k = `nt` + 1, quietly.
+pub fn solve_run(
+    model: &ModelFile,
+    variant: Option<&str>,
+    criterion: tfe::Criterion,
+    backend: Backend,
+    nt: usize,
+    options: nlp::Options,
+) -> optcon::Run {
+    let variant = variant.map(|name| {
+        model
+            .problem
+            .variants
+            .iter()
+            .find(|v| v.name == name)
+            .unwrap_or_else(|| panic!("{} has no variant {name}", model.name))
+            .clone()
+    });
+    let case = optcon::Case {
+        model,
+        variant: variant.as_ref(),
+        criterion,
+        backend,
+        grid: optcon::GridOverride {
+            nt: Some(nt),
+            nk: Some(nt + 1),
+        },
+        starts: 1,
+        options,
+        progress: optcon::progress::Progress::Quiet,
+        force: false,
+    };
+    optcon::solve_case(&case).unwrap().run
+}

@@ -74,11 +74,11 @@ const INEXACT: f64 = 1e-3;
 /// (variables' own units). A tenth of the gap alone moved every variable
 /// on an active bound a tenth of its step box off it, which broke the
 /// linearised rows by O(1) at a point where d = 0 met them: the sagittal
-/// arm's QPs at N_t = 512 then stalled at primal residuals of 4e-5, the
-/// variables pinned before the rows were met. Measured over the 22 thesis
-/// cases (`bench --backend ipopt,sqp`) and the sagittal arm's α_cc at
-/// N_t = 128, 512, 2048: caps of 1e-2 to 1e-6 all solve the thesis cases
-/// that no cap solved but two; 1e-4 and 1e-5 also solve the arm at 2048.
+/// arm's QPs at N_t = 512 then stalled at primal residuals of 3.6e-5, the
+/// variables pinned before the rows were met. Over the 22 thesis cases
+/// (`bench --backend ipopt,sqp`) 18 converged without a cap and 20 with
+/// each cap from 1e-2 to 1e-6; of the caps tried on the sagittal arm's α_cc
+/// at N_t = 2048 (1e-2 to 1e-5), 1e-4 and 1e-5 solved it.
 const PUSH_MAX: f64 = 1e-4;
 
 fn interior(v: f64, lo: f64, up: f64) -> f64 {

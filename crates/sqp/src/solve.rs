@@ -252,14 +252,13 @@ pub(crate) fn solve(
         qp_iterations: 0,
         factorizations: 0,
     };
-    // A panic in the model (caught by the evaluator) ends the solve with its
-    // message, whatever the solve was doing; an `Err` or a NaN at a trial
-    // point only rejects that point.
-    // Iterates a million times farther out than the start when the QP or
-    // the line search gives up: the problem is unbounded, not hard (the
-    // factorisations fail near |x| = 1e12 on min −x₁ − x₂, well before the
-    // 1e20 of the divergence test).
     let start_norm = inf_norm(&x0);
+    // Every exit but success. A panic in the model (caught by the evaluator)
+    // takes precedence, whatever the solve was doing (an `Err` or a NaN at a
+    // trial point only rejects that point). A QP or line search that gives
+    // up with the iterates a million times farther out than the start is
+    // an unbounded problem, not a hard one: on min −x₁ − x₂ the
+    // factorisations fail near |x| = 1e12, before the 1e20 divergence test.
     macro_rules! fail {
         ($exit:expr, $msg:expr) => {{
             let msg: String = $msg;
