@@ -147,6 +147,7 @@ pub(crate) fn solve(kkt: &Kkt, qp: &QpProblem, tol: f64, max_iter: usize) -> QpR
         z_up: vec![0.0; n],
         jd: vec![0.0; m],
         iterations: 0,
+        residuals: [f64::NAN; 3],
         failure: Some(why),
     };
     let mut solver = match DefaultSolver::new(&p, &q, &a, &b, &cones, settings) {
@@ -189,6 +190,7 @@ pub(crate) fn solve(kkt: &Kkt, qp: &QpProblem, tol: f64, max_iter: usize) -> QpR
         z_up,
         jd,
         iterations,
+        residuals: [f64::NAN; 3],
         failure: None,
     }
 }

@@ -89,7 +89,7 @@ pub struct Detailed {
 /// The common options mapped onto [`Settings`], then the native ones
 /// (`tol`, `acceptable_tol`, `constr_viol_tol`, `max_iter`, `qp_max_iter`,
 /// `print_level`, `linear_solver` = `native` | `suitesparse`, `qp_solver` =
-/// `ipm` | `clarabel`, `restoration_proximal`) on top.
+/// `ipm` | `clarabel`, `restoration_proximal`, `elastic` = `yes` | `no`) on top.
 pub fn native_options(options: &Options) -> Result<Settings, OptionsError> {
     options.validate()?;
     if options.hessian == HessianMode::LimitedMemory {
@@ -130,8 +130,15 @@ pub fn native_options(options: &Options) -> Result<Settings, OptionsError> {
             "constr_viol_tol" => s.constr_viol_tol = number(value)?,
             "max_iter" => s.max_iter = count(value)?,
             "qp_max_iter" => s.qp_max_iter = count(value)?.max(1),
-            "print_level" => s.print_level = count(value)?.min(1) as u8,
+            "print_level" => s.print_level = count(value)?.min(2) as u8,
             "restoration_proximal" => s.restoration_proximal = Some(number(value)?),
+            "elastic" => {
+                s.elastic = match value {
+                    NativeValue::Str(t) if t == "yes" => true,
+                    NativeValue::Str(t) if t == "no" => false,
+                    _ => return Err(bad("expected yes or no")),
+                }
+            }
             "qp_solver" => {
                 s.qp_solver = match value {
                     NativeValue::Str(t) if t == "ipm" => QpSolver::Ipm,
@@ -152,7 +159,7 @@ pub fn native_options(options: &Options) -> Result<Settings, OptionsError> {
             }
             _ => {
                 return Err(bad(
-                    "unknown sqp option (known: tol, acceptable_tol, constr_viol_tol, max_iter, qp_max_iter, print_level, linear_solver, qp_solver, restoration_proximal)",
+                    "unknown sqp option (known: tol, acceptable_tol, constr_viol_tol, max_iter, qp_max_iter, print_level, linear_solver, qp_solver, restoration_proximal, elastic)",
                 ))
             }
         }

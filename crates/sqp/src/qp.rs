@@ -19,6 +19,7 @@
 use crate::kkt::{Kkt, DELTA_PRIMAL};
 
 /// The data of one QP (scaled units). `B̃` and `J` are in the KKT's base.
+#[derive(Clone, Copy)]
 pub(crate) struct QpProblem<'a> {
     pub grad: &'a [f64],
     pub c: &'a [f64],
@@ -44,6 +45,9 @@ pub(crate) struct QpResult {
     /// `J d`.
     pub jd: Vec<f64>,
     pub iterations: usize,
+    /// The relative dual and primal residuals and the average
+    /// complementarity at the end (NaN where the solver does not say).
+    pub residuals: [f64; 3],
     /// `None` when solved; otherwise why not.
     pub failure: Option<String>,
 }
@@ -293,7 +297,16 @@ pub(crate) fn solve(kkt: &mut Kkt, qp: &QpProblem, tol: f64, max_iter: usize) ->
     }
 
     let (mut rd, mut rp) = (vec![0.0; total], vec![0.0; m]);
-    let (mut wl, mut wu) = (vec![0.0; total], vec![0.0; total]);
+    // The distances to the bounds are kept as variables of their own, not
+    // recomputed as y − lo: a variable within an ulp of its bound (the
+    // consistent gait's QPs at N_t = 64 reached w = 8e-18 at |y| ≈ 1)
+    // would otherwise give w = 0 and infinite curvature.
+    let mut wl: Vec<f64> = (0..total)
+        .map(|j| if has_lo[j] { y[j] - lo[j] } else { 1.0 })
+        .collect();
+    let mut wu: Vec<f64> = (0..total)
+        .map(|j| if has_up[j] { up[j] - y[j] } else { 1.0 })
+        .collect();
     let mut sigma = vec![0.0; total];
     let mut dual = vec![0.0; m];
     let (mut rhs, mut sol) = (vec![0.0; n + m], vec![0.0; n + m]);
@@ -318,6 +331,7 @@ pub(crate) fn solve(kkt: &mut Kkt, qp: &QpProblem, tol: f64, max_iter: usize) ->
     );
     let mut failure = None;
     let mut iterations = 0;
+    let mut residuals: [f64; 3];
     loop {
         // Residuals.
         v[..n].copy_from_slice(&y[..n]);
@@ -340,8 +354,6 @@ pub(crate) fn solve(kkt: &mut Kkt, qp: &QpProblem, tol: f64, max_iter: usize) ->
         }
         let (mut gap, mut worst) = (0.0, 0.0f64);
         for j in 0..total {
-            wl[j] = if has_lo[j] { y[j] - lo[j] } else { 1.0 };
-            wu[j] = if has_up[j] { up[j] - y[j] } else { 1.0 };
             if has_lo[j] {
                 gap += wl[j] * zl[j];
                 worst = worst.max(wl[j] * zl[j]);
@@ -361,9 +373,14 @@ pub(crate) fn solve(kkt: &mut Kkt, qp: &QpProblem, tol: f64, max_iter: usize) ->
             .max(rp_norm / pnorm)
             .max(10.0 * mu)
             .max(worst);
+        residuals = [rd_norm / gnorm, rp_norm / pnorm, mu];
         let rows_met = qp
             .row_tol
             .is_none_or(|t| rp.iter().zip(t).all(|(r, t)| r.abs() <= *t));
+        if !mu.is_finite() || !y.iter().chain(&lambda).all(|v| v.is_finite()) {
+            failure = Some("the iterates are not finite".into());
+            break;
+        }
         if score <= tol && rows_met {
             break;
         }
@@ -541,6 +558,12 @@ pub(crate) fn solve(kkt: &mut Kkt, qp: &QpProblem, tol: f64, max_iter: usize) ->
 
         for j in 0..total {
             y[j] += alpha_p * dy[j];
+            if has_lo[j] {
+                wl[j] += alpha_p * dy[j];
+            }
+            if has_up[j] {
+                wu[j] -= alpha_p * dy[j];
+            }
             zl[j] += alpha_d * dzl[j];
             zu[j] += alpha_d * dzu[j];
         }
@@ -574,6 +597,7 @@ pub(crate) fn solve(kkt: &mut Kkt, qp: &QpProblem, tol: f64, max_iter: usize) ->
         z_up: zu[..n].to_vec(),
         jd: prod[n..].to_vec(),
         iterations,
+        residuals,
         failure,
     }
 }

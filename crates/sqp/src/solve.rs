@@ -32,7 +32,7 @@ pub struct Settings {
     pub linear_solver: Kind,
     /// Iteration limit of each QP.
     pub qp_max_iter: usize,
-    /// 0 silent, 1 one line per iteration.
+    /// 0 silent, 1 one line per iteration, 2 also every QP and step.
     pub print_level: u8,
     /// The QP solver.
     pub qp_solver: QpSolver,
@@ -42,6 +42,17 @@ pub struct Settings {
     /// crawls in restoration; the pure-Rust LDLᵀ then fails on the sagittal
     /// arm (10 instead of 16 of the bench's 22 cases at N_t = 16).
     pub restoration_proximal: Option<f64>,
+    /// A step QP that fails is solved again in elastic mode (an ℓ1 penalty
+    /// on the linearised rows' violation, which makes every linearisation
+    /// feasible and bounds the multipliers by the penalty) before the
+    /// restoration phase. Off by default: over the 22 thesis cases
+    /// (`bench --backend ipopt,sqp`) it solved 34 of 44 against 41 of 44
+    /// without; the elastic steps of the muscle arm and the high jump from
+    /// their inconsistent first linearisations reach the step box and end
+    /// locally infeasible, where restoration's short proximal steps do not.
+    /// It does not rescue the consistent gait at N_t = 64 either (its
+    /// linearisations stay inconsistent at every iterate).
+    pub elastic: bool,
 }
 
 /// Which solver takes the QP subproblems.
@@ -53,11 +64,20 @@ pub enum QpSolver {
     Clarabel,
 }
 
-fn solve_qp(which: QpSolver, kkt: &mut Kkt, qp: &QpProblem, tol: f64, max_iter: usize) -> QpResult {
-    match which {
-        QpSolver::Ipm => qp::solve(kkt, qp, tol, max_iter),
-        QpSolver::Clarabel => crate::conic::solve(kkt, qp, tol, max_iter),
+fn solve_qp(settings: &Settings, what: &str, kkt: &mut Kkt, qp: &QpProblem, tol: f64) -> QpResult {
+    let result = match settings.qp_solver {
+        QpSolver::Ipm => qp::solve(kkt, qp, tol, settings.qp_max_iter),
+        QpSolver::Clarabel => crate::conic::solve(kkt, qp, tol, settings.qp_max_iter),
+    };
+    if settings.print_level > 1 {
+        let [dual, primal, mu] = result.residuals;
+        println!(
+            "     {what} QP: {} iterations, tol {tol:.1e}, dual {dual:.1e}, primal {primal:.1e}, mu {mu:.1e}{}",
+            result.iterations,
+            result.failure.as_ref().map(|f| format!(", failed: {f}")).unwrap_or_default()
+        );
     }
+    result
 }
 
 impl Default for Settings {
@@ -73,6 +93,7 @@ impl Default for Settings {
             print_level: 0,
             qp_solver: QpSolver::Ipm,
             restoration_proximal: None,
+            elastic: false,
         }
     }
 }
@@ -339,6 +360,7 @@ pub(crate) fn solve(
     let mut last_convex = (RHO_MIN * 10.0, 0.0f64);
     let mut step_norm = f64::NAN;
     let mut qp_tol = f64::INFINITY;
+    let mut elastic_nu = ELASTIC_MIN;
     let (mut d_lo, mut d_up) = (vec![0.0; n], vec![0.0; n]);
     let mut grad_l = vec![0.0; n];
     let mut trial = State {
@@ -503,24 +525,60 @@ pub(crate) fn solve(
                 Ok(found) => last_convex = found,
                 Err(msg) => fail!(Exit::QpFailed, msg),
             }
-            let problem = QpProblem {
+            if settings.print_level > 1 {
+                println!(
+                    "     convexified: rho {:.1e}, shift {:.1e}",
+                    last_convex.0, last_convex.1
+                );
+            }
+            let mut elastic = None;
+            let mut problem = QpProblem {
                 grad: &s.grad,
                 c: &s.c,
                 d_lo: &d_lo,
                 d_up: &d_up,
                 r_lo: &r_lo,
                 r_up: &r_up,
-                elastic: None,
+                elastic,
                 row_tol: Some(&row_tol),
             };
-            let qp = solve_qp(
-                settings.qp_solver,
-                &mut kkt,
-                &problem,
-                qp_tol,
-                settings.qp_max_iter,
-            );
+            let mut qp = solve_qp(settings, "step", &mut kkt, &problem, qp_tol);
             outcome.qp_iterations += qp.iterations;
+            // A QP that fails (inconsistent linearisations, or multipliers
+            // that grow without bound where the rows are nearly dependent)
+            // is solved again in elastic mode, before restoration. The
+            // penalty grows tenfold while the multipliers press on it and
+            // each rise removes a tenth more of the linearised violation.
+            if qp.failure.is_some() && settings.elastic {
+                let mut nu = elastic_nu.max(10.0 * inf_norm(&lambda));
+                let mut last: Option<(QpResult, f64, f64)> = None;
+                loop {
+                    problem.elastic = Some(nu);
+                    let e = solve_qp(settings, "elastic step", &mut kkt, &problem, qp_tol);
+                    outcome.qp_iterations += e.iterations;
+                    if e.failure.is_some() {
+                        break;
+                    }
+                    let lin: Vec<f64> = s.c.iter().zip(&e.jd).map(|(c, j)| c + j).collect();
+                    let (_, lin_viol) = violation(&lin, &r_lo, &r_up);
+                    if let Some((_, _, before)) = &last {
+                        if lin_viol > 0.9 * before {
+                            break;
+                        }
+                    }
+                    let pressed = inf_norm(&e.lambda) >= 0.5 * nu;
+                    last = Some((e, nu, lin_viol));
+                    if !pressed || lin_viol <= 1e-2 * viol_l1 || nu >= ELASTIC_MAX {
+                        break;
+                    }
+                    nu *= 10.0;
+                }
+                if let Some((e, nu, _)) = last {
+                    qp = e;
+                    elastic = Some(nu);
+                    elastic_nu = nu;
+                }
+            }
             filter.nu = 1.1 * inf_norm(&qp.lambda);
             if qp.failure.is_none() {
                 let slope: f64 = s.grad.iter().zip(&qp.d).map(|(g, d)| g * d).sum();
@@ -562,16 +620,10 @@ pub(crate) fn solve(
                             d_up: &d_up,
                             r_lo: &r_lo,
                             r_up: &r_up,
-                            elastic: None,
+                            elastic,
                             row_tol: Some(&row_tol),
                         };
-                        let soc = solve_qp(
-                            settings.qp_solver,
-                            &mut kkt,
-                            &problem,
-                            qp_tol,
-                            settings.qp_max_iter,
-                        );
+                        let soc = solve_qp(settings, "correction", &mut kkt, &problem, qp_tol);
                         outcome.qp_iterations += soc.iterations;
                         if soc.failure.is_none() {
                             let (f_s, theta_s) = eval_or_fail!(try_point(
@@ -683,11 +735,11 @@ pub(crate) fn solve(
             let qp = loop {
                 kkt.set_base(&vec![0.0; nnz_h], proximal * rho, &s.jac, rho);
                 let qp = solve_qp(
-                    settings.qp_solver,
+                    settings,
+                    "restoration",
                     &mut kkt,
                     &problem,
                     qp_tol.max(1e-10),
-                    settings.qp_max_iter,
                 );
                 outcome.qp_iterations += qp.iterations;
                 match &qp.failure {
@@ -738,6 +790,9 @@ pub(crate) fn solve(
         }
         let (alpha, step, multipliers) = taken.expect("a step or an early return");
         step_norm = alpha * inf_norm(&step);
+        if settings.print_level > 1 {
+            println!("     step: alpha {alpha:.2e}, |d| {:.2e}", inf_norm(&step));
+        }
         // The QP's multipliers in full; the box's own are not the NLP's.
         lambda.copy_from_slice(&multipliers.lambda);
         for j in 0..n {
@@ -813,6 +868,11 @@ fn convexify(
 /// The box `|d_j| ≤ BOX (1 + |x_j|)` of every QP: keeps the QP bounded and
 /// the interior-point iterates well centred; inactive near a solution.
 const BOX: f64 = 1.0;
+
+/// The least ℓ1 penalty of an elastic step QP (scaled units).
+const ELASTIC_MIN: f64 = 1e2;
+/// The largest.
+const ELASTIC_MAX: f64 = 1e10;
 
 /// The shortest step the line search tries.
 const ALPHA_MIN: f64 = 1e-8;
