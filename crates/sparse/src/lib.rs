@@ -183,10 +183,18 @@ pub struct Refinement {
     r: Vec<f64>,
     trial: Vec<f64>,
     r2: Vec<f64>,
+    scale: Vec<f64>,
 }
 
 impl Refinement {
-    /// [`refine`] with these scratch vectors.
+    /// [`refine`] with these scratch vectors. Refinement goes on while the
+    /// componentwise backward error `max_i |r_i| / (|K| |x| + |b|)_i`
+    /// falls (Arioli, Demmel and Duff's measure), not the residual's max
+    /// norm: in an interior-point KKT system the rows of variables pinned
+    /// to their bounds carry terms of 1e12 whose round-off dominates the
+    /// max norm, and refinement stopped there left the constraint rows'
+    /// residuals in every step (the consistent gait's QPs at N_t = 128
+    /// then removed a quarter of their primal residual per full step).
     pub fn refine(
         &mut self,
         pattern: &Pattern,
@@ -197,15 +205,15 @@ impl Refinement {
         max_steps: usize,
     ) -> f64 {
         let n = b.len();
-        for v in [&mut self.r, &mut self.trial, &mut self.r2] {
+        for v in [&mut self.r, &mut self.trial, &mut self.r2, &mut self.scale] {
             v.resize(n, 0.0);
         }
         x.copy_from_slice(b);
         factor.solve(x);
         let mut norm = residual(pattern, exact, x, b, &mut self.r);
-        let target = 1e-14 * (1.0 + b.iter().fold(0.0f64, |m, v| m.max(v.abs())));
+        let mut error = backward_error(pattern, exact, x, b, &self.r, &mut self.scale);
         for _ in 0..max_steps {
-            if norm <= target {
+            if error <= 4.0 * f64::EPSILON {
                 break;
             }
             factor.solve(&mut self.r);
@@ -213,15 +221,44 @@ impl Refinement {
                 *t = a + d;
             }
             let norm2 = residual(pattern, exact, &self.trial, b, &mut self.r2);
-            if norm2 >= norm {
+            let error2 = backward_error(pattern, exact, &self.trial, b, &self.r2, &mut self.scale);
+            if error2 >= error {
                 break;
             }
             x.copy_from_slice(&self.trial);
             std::mem::swap(&mut self.r, &mut self.r2);
             norm = norm2;
+            error = error2;
         }
         norm
     }
+}
+
+/// `max_i |r_i| / (|K| |x| + |b|)_i` over the rows with a nonzero scale.
+fn backward_error(
+    pattern: &Pattern,
+    values: &[f64],
+    x: &[f64],
+    b: &[f64],
+    r: &[f64],
+    scale: &mut [f64],
+) -> f64 {
+    for (s, v) in scale.iter_mut().zip(b) {
+        *s = v.abs();
+    }
+    pattern.abs_mul_add(values, x, scale);
+    r.iter()
+        .zip(scale.iter())
+        .map(|(r, s)| {
+            if *s > 0.0 {
+                r.abs() / s
+            } else if *r != 0.0 {
+                f64::INFINITY
+            } else {
+                0.0
+            }
+        })
+        .fold(0.0f64, f64::max)
 }
 
 /// `r = b − K x`; returns `‖r‖∞`.

@@ -109,6 +109,25 @@ impl Pattern {
         values
     }
 
+    /// `out += |K| |x|` for the symmetric matrix with these values (the
+    /// scale of each row's terms, for componentwise backward errors).
+    pub fn abs_mul_add(&self, values: &[f64], x: &[f64], out: &mut [f64]) {
+        for j in 0..self.n {
+            let (xj, mut acc) = (x[j].abs(), 0.0);
+            for p in self.col_start[j]..self.col_start[j + 1] {
+                let i = self.rows[p];
+                let v = values[p].abs();
+                if i == j {
+                    acc += v * xj;
+                } else {
+                    acc += v * x[i].abs();
+                    out[i] += v * xj;
+                }
+            }
+            out[j] += acc;
+        }
+    }
+
     /// `r −= K x` for the symmetric matrix with these values.
     pub fn mul_sub(&self, values: &[f64], x: &[f64], r: &mut [f64]) {
         for j in 0..self.n {

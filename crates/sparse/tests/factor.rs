@@ -175,3 +175,28 @@ fn implementations_agree_on_the_same_system() {
         assert!(diff < 1e-8, "implementations differ by {diff}");
     }
 }
+
+#[test]
+fn refinement_meets_the_constraint_rows_beside_huge_pinned_terms() {
+    // An interior-point KKT system: variable 0 pinned (σ = 1e12) with a
+    // dual residual of 1e10, variable 1 free, one row x0 + x1 = 1, factorised
+    // with a dual regularisation of 1e-8. The pinned row's round-off (1e-6)
+    // dominates the residual's max norm from the first solve, so refinement
+    // judged by that norm stops and leaves the regularisation's 1e-8 in the
+    // constraint row; judged by the componentwise backward error it goes on.
+    let pattern = Pattern::new(3, &[(0, 0), (1, 1), (2, 0), (2, 1), (2, 2)]).unwrap();
+    let exact = pattern.assemble(&[1e12, 1.0, 1.0, 1.0, 0.0]);
+    let regularised = pattern.assemble(&[1e12, 1.0, 1.0, 1.0, -1e-8]);
+    let b = [1e10, 0.0, 1.0];
+    for kind in Kind::available() {
+        let mut f = kind.factor(&pattern, Some(&[1, 1, -1])).unwrap();
+        f.factor(&regularised).unwrap();
+        let mut x = [0.0; 3];
+        refine(&pattern, &exact, f.as_ref(), &b, &mut x, 10);
+        let row = (b[2] - x[0] - x[1]).abs();
+        assert!(
+            row < 1e-14,
+            "{kind:?}: constraint row residual {row:e}, x = {x:?}"
+        );
+    }
+}
