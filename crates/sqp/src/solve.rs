@@ -45,13 +45,14 @@ pub struct Settings {
     /// A step QP that fails is solved again in elastic mode (an ℓ1 penalty
     /// on the linearised rows' violation, which makes every linearisation
     /// feasible and bounds the multipliers by the penalty) before the
-    /// restoration phase. Off by default: over the 22 thesis cases
-    /// (`bench --backend ipopt,sqp`) it solved 34 of 44 against 41 of 44
-    /// without; the elastic steps of the muscle arm and the high jump from
+    /// restoration phase. Off by default: on the 22 thesis cases
+    /// (`bench --backend ipopt,sqp --option sqp:elastic=yes`) the SQP
+    /// converged on 13 with it and on 20 without; the elastic steps of the
+    /// muscle arm and the high jump from
     /// their inconsistent first linearisations reach the step box and end
     /// locally infeasible, where restoration's short proximal steps do not.
-    /// It does not rescue the consistent gait at N_t = 64 either (its
-    /// linearisations stay inconsistent at every iterate).
+    /// Nor did it rescue the consistent gait at N_t = 64 with N_k = 33,
+    /// whose plain step QPs failed at every iterate.
     pub elastic: bool,
 }
 
