@@ -83,8 +83,8 @@ const FINDINGS: &[(&str, &str, &str, Finding, &str)] = &[
         "weightlifting",
         "cc",
         "sqp",
-        Finding::OtherObjective,
-        "another local optimum, 72% below Ipopt's (0.698 vs 2.51), reached acceptable after 379 iterations; before the QP start was kept near d = 0 its QPs stopped converging there",
+        Finding::Fails,
+        "a QP fails at a feasible point after 189 iterations, at 0.655 (Ipopt: 2.51); before the QP kept its bound distances and the refinement judged backward errors it ended acceptable at 0.698 after 379",
     ),
 ];
 
