@@ -194,7 +194,7 @@ impl Refinement {
     /// to their bounds carry terms of 1e12 whose round-off dominates the
     /// max norm, and refinement stopped there left the constraint rows'
     /// residuals in every step (the consistent gait's QPs at N_t = 128
-    /// then removed a quarter of their primal residual per full step).
+    /// then removed a quarter of their primal residual in ten full steps).
     pub fn refine(
         &mut self,
         pattern: &Pattern,
@@ -234,7 +234,9 @@ impl Refinement {
     }
 }
 
-/// `max_i |r_i| / (|K| |x| + |b|)_i` over the rows with a nonzero scale.
+/// `max_i |r_i| / (|K| |x| + |b|)_i` over the rows with a nonzero scale
+/// (a row whose scale is zero has `b_i = 0` and only zero terms, so its
+/// residual is zero too).
 fn backward_error(
     pattern: &Pattern,
     values: &[f64],
@@ -249,15 +251,7 @@ fn backward_error(
     pattern.abs_mul_add(values, x, scale);
     r.iter()
         .zip(scale.iter())
-        .map(|(r, s)| {
-            if *s > 0.0 {
-                r.abs() / s
-            } else if *r != 0.0 {
-                f64::INFINITY
-            } else {
-                0.0
-            }
-        })
+        .map(|(r, s)| if *s > 0.0 { r.abs() / s } else { 0.0 })
         .fold(0.0f64, f64::max)
 }
 

@@ -298,9 +298,9 @@ pub(crate) fn solve(kkt: &mut Kkt, qp: &QpProblem, tol: f64, max_iter: usize) ->
 
     let (mut rd, mut rp) = (vec![0.0; total], vec![0.0; m]);
     // The distances to the bounds are kept as variables of their own, not
-    // recomputed as y − lo: a variable within an ulp of its bound (the
-    // consistent gait's QPs at N_t = 64 reached w = 8e-18 at |y| ≈ 1)
-    // would otherwise give w = 0 and infinite curvature.
+    // recomputed as y − lo: a variable within its bound's rounding unit
+    // (the consistent gait's QPs at N_t = 64 reached w = 8e-18) would
+    // otherwise give w = 0 and infinite curvature.
     let mut wl: Vec<f64> = (0..total)
         .map(|j| if has_lo[j] { y[j] - lo[j] } else { 1.0 })
         .collect();

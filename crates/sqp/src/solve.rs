@@ -189,6 +189,13 @@ fn violation(v: &[f64], lo: &[f64], up: &[f64]) -> (f64, f64) {
     (max, sum)
 }
 
+/// The ℓ1 violation of the rows linearised along a QP step: `c + J d`
+/// against `[lo, up]` (`jd` is the QP's `J d`).
+fn linearised_violation(c: &[f64], jd: &[f64], lo: &[f64], up: &[f64]) -> f64 {
+    let lin: Vec<f64> = c.iter().zip(jd).map(|(c, j)| c + j).collect();
+    violation(&lin, lo, up).1
+}
+
 fn inf_norm(v: &[f64]) -> f64 {
     v.iter().fold(0.0f64, |a, x| a.max(x.abs()))
 }
@@ -533,7 +540,7 @@ pub(crate) fn solve(
                 );
             }
             let mut elastic = None;
-            let mut problem = QpProblem {
+            let problem = QpProblem {
                 grad: &s.grad,
                 c: &s.c,
                 d_lo: &d_lo,
@@ -545,36 +552,18 @@ pub(crate) fn solve(
             };
             let mut qp = solve_qp(settings, "step", &mut kkt, &problem, qp_tol);
             outcome.qp_iterations += qp.iterations;
-            // A QP that fails (inconsistent linearisations, or multipliers
-            // that grow without bound where the rows are nearly dependent)
-            // is solved again in elastic mode, before restoration. The
-            // penalty grows tenfold while the multipliers press on it and
-            // each rise removes a tenth more of the linearised violation.
+            // A QP that fails is solved again in elastic mode, before restoration.
             if qp.failure.is_some() && settings.elastic {
-                let mut nu = elastic_nu.max(10.0 * inf_norm(&lambda));
-                let mut last: Option<(QpResult, f64, f64)> = None;
-                loop {
-                    problem.elastic = Some(nu);
-                    let e = solve_qp(settings, "elastic step", &mut kkt, &problem, qp_tol);
-                    outcome.qp_iterations += e.iterations;
-                    if e.failure.is_some() {
-                        break;
-                    }
-                    let lin: Vec<f64> = s.c.iter().zip(&e.jd).map(|(c, j)| c + j).collect();
-                    let (_, lin_viol) = violation(&lin, &r_lo, &r_up);
-                    if let Some((_, _, before)) = &last {
-                        if lin_viol > 0.9 * before {
-                            break;
-                        }
-                    }
-                    let pressed = inf_norm(&e.lambda) >= 0.5 * nu;
-                    last = Some((e, nu, lin_viol));
-                    if !pressed || lin_viol <= 1e-2 * viol_l1 || nu >= ELASTIC_MAX {
-                        break;
-                    }
-                    nu *= 10.0;
-                }
-                if let Some((e, nu, _)) = last {
+                let nu = elastic_nu.max(10.0 * inf_norm(&lambda));
+                if let Some((e, nu)) = elastic_step(
+                    settings,
+                    &mut kkt,
+                    problem,
+                    nu,
+                    viol_l1,
+                    qp_tol,
+                    &mut outcome,
+                ) {
                     qp = e;
                     elastic = Some(nu);
                     elastic_nu = nu;
@@ -751,8 +740,7 @@ pub(crate) fn solve(
                     }
                 }
             };
-            let lin: Vec<f64> = s.c.iter().zip(&qp.jd).map(|(c, j)| c + j).collect();
-            let (_, theta_lin) = violation(&lin, &r_lo, &r_up);
+            let theta_lin = linearised_violation(&s.c, &qp.jd, &r_lo, &r_up);
             if theta_lin >= (1.0 - 1e-6) * viol_l1 {
                 fail!(
                     Exit::Infeasible,
@@ -811,6 +799,44 @@ pub(crate) fn solve(
         eval.scale_jacobian(&mut s.jac);
     }
     unreachable!("the iteration loop returns")
+}
+
+/// The step QP in elastic mode (see [`Settings::elastic`]), for a plain QP
+/// that failed (inconsistent linearisations, or multipliers that grow
+/// without bound where the rows are nearly dependent). The penalty starts
+/// at `nu` and grows tenfold while the multipliers press on it and each
+/// rise removes a tenth more of the linearised violation; `viol_l1` is the
+/// current ℓ1 violation, `tol` the QPs' tolerance. Returns the solution
+/// and its penalty, or `None` when the first elastic QP fails too.
+fn elastic_step(
+    settings: &Settings,
+    kkt: &mut Kkt,
+    mut problem: QpProblem,
+    mut nu: f64,
+    viol_l1: f64,
+    tol: f64,
+    outcome: &mut Outcome,
+) -> Option<(QpResult, f64)> {
+    let mut last: Option<(QpResult, f64, f64)> = None;
+    loop {
+        problem.elastic = Some(nu);
+        let e = solve_qp(settings, "elastic step", kkt, &problem, tol);
+        outcome.qp_iterations += e.iterations;
+        if e.failure.is_some() {
+            break;
+        }
+        let lin_viol = linearised_violation(problem.c, &e.jd, problem.r_lo, problem.r_up);
+        if matches!(&last, Some((_, _, before)) if lin_viol > 0.9 * before) {
+            break;
+        }
+        let pressed = inf_norm(&e.lambda) >= 0.5 * nu;
+        last = Some((e, nu, lin_viol));
+        if !pressed || lin_viol <= 1e-2 * viol_l1 || nu >= ELASTIC_MAX {
+            break;
+        }
+        nu *= 10.0;
+    }
+    last.map(|(e, nu, _)| (e, nu))
 }
 
 /// The augmentation and shift of `B̃ = B + ρ J_Eᵀ J_E + δ I`: positive
