@@ -66,13 +66,6 @@ const FINDINGS: &[(&str, &str, &str, Finding, &str)] = &[
         "another local optimum, 0.6% above Ipopt's (0.18122 vs 0.18010 at N_t = 16)",
     ),
     (
-        "weightlifting",
-        "ct",
-        "sqp",
-        Finding::OtherObjective,
-        "another local optimum (13.67 vs Ipopt's 1.28; SLSQP reaches the degenerate 0)",
-    ),
-    (
         "high_jump",
         "ct",
         "nlopt",
@@ -84,7 +77,7 @@ const FINDINGS: &[(&str, &str, &str, Finding, &str)] = &[
         "cc",
         "sqp",
         Finding::Fails,
-        "a QP fails at a feasible point after 189 iterations, at 0.655 (Ipopt: 2.51); before the QP kept its bound distances and the refinement judged backward errors it ended acceptable at 0.698 after 379",
+        "a QP fails at a feasible point (no convergence in 200 iterations, dual residual 2.6e-2) after 314 iterations, at 0.656 (Ipopt: 2.51); 189 iterations at 0.655 without the active-set QPs",
     ),
 ];
 

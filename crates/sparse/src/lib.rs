@@ -184,6 +184,7 @@ pub struct Refinement {
     trial: Vec<f64>,
     r2: Vec<f64>,
     scale: Vec<f64>,
+    error: f64,
 }
 
 impl Refinement {
@@ -230,7 +231,13 @@ impl Refinement {
             norm = norm2;
             error = error2;
         }
+        self.error = error;
         norm
+    }
+
+    /// The componentwise backward error of the last refined solution.
+    pub fn backward_error(&self) -> f64 {
+        self.error
     }
 }
 

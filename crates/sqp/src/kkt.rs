@@ -286,12 +286,14 @@ impl Kkt {
     }
 
     /// Solves with the last factorisation, refined against the matrix without
-    /// static regularisation.
-    pub fn solve(&mut self, rhs: &[f64], x: &mut [f64]) {
+    /// static regularisation. Returns the solution's componentwise backward
+    /// error (see [`sparse::Refinement`]).
+    pub fn solve(&mut self, rhs: &[f64], x: &mut [f64]) -> f64 {
         let start = Instant::now();
         self.refinement
             .refine(&self.pattern, &self.exact, self.factor.as_ref(), rhs, x, 10);
         self.time += start.elapsed();
+        self.refinement.backward_error()
     }
 }
 

@@ -16,7 +16,9 @@
 //! 2. the QP `min ½dᵀ(B + δI)d + ∇fᵀd  s.t.  g_L ≤ g + J d ≤ g_U,
 //!    x_L ≤ x + d ≤ x_U` is solved by a primal-dual interior-point method
 //!    (Mehrotra predictor–corrector) on the same KKT pattern, its slacks
-//!    eliminated; when it fails (inconsistent linearisation) the elastic QP
+//!    eliminated, unless the previous QP's active set, corrected by a few
+//!    primal-dual active-set steps, solves it with one factorisation each;
+//!    when it fails (inconsistent linearisation) the elastic QP
 //!    with ℓ1-penalised row violations is solved instead;
 //! 3. a backtracking line search on the ℓ1 merit function `f + ν ‖c(x)‖₁`
 //!    (ν above the multipliers and large enough for descent) accepts
@@ -47,6 +49,7 @@
 // Sparse kernels index several arrays by one position; iterators would hide that.
 #![allow(clippy::needless_range_loop)]
 
+mod active;
 mod conic;
 mod eval;
 mod filter;
@@ -89,7 +92,7 @@ pub struct Detailed {
 /// The common options mapped onto [`Settings`], then the native ones
 /// (`tol`, `acceptable_tol`, `constr_viol_tol`, `max_iter`, `qp_max_iter`,
 /// `print_level`, `linear_solver` = `native` | `suitesparse`, `qp_solver` =
-/// `ipm` | `clarabel`, `restoration_proximal`, `elastic` = `yes` | `no`) on top.
+/// `ipm` | `clarabel`, `restoration_proximal`, `elastic` = `yes` | `no`, `active_set` = `yes` | `no`) on top.
 pub fn native_options(options: &Options) -> Result<Settings, OptionsError> {
     options.validate()?;
     if options.hessian == HessianMode::LimitedMemory {
@@ -124,6 +127,11 @@ pub fn native_options(options: &Options) -> Result<Settings, OptionsError> {
             NativeValue::Int(i) if *i >= 0 => Ok(*i as usize),
             _ => Err(bad("expected a non-negative integer")),
         };
+        let yes_no = |v: &NativeValue| match v {
+            NativeValue::Str(t) if t == "yes" => Ok(true),
+            NativeValue::Str(t) if t == "no" => Ok(false),
+            _ => Err(bad("expected yes or no")),
+        };
         match name.as_str() {
             "tol" => s.tol = number(value)?,
             "acceptable_tol" => s.acceptable_tol = number(value)?,
@@ -132,13 +140,8 @@ pub fn native_options(options: &Options) -> Result<Settings, OptionsError> {
             "qp_max_iter" => s.qp_max_iter = count(value)?.max(1),
             "print_level" => s.print_level = count(value)?.min(2) as u8,
             "restoration_proximal" => s.restoration_proximal = Some(number(value)?),
-            "elastic" => {
-                s.elastic = match value {
-                    NativeValue::Str(t) if t == "yes" => true,
-                    NativeValue::Str(t) if t == "no" => false,
-                    _ => return Err(bad("expected yes or no")),
-                }
-            }
+            "elastic" => s.elastic = yes_no(value)?,
+            "active_set" => s.active_set = yes_no(value)?,
             "qp_solver" => {
                 s.qp_solver = match value {
                     NativeValue::Str(t) if t == "ipm" => QpSolver::Ipm,
@@ -159,7 +162,7 @@ pub fn native_options(options: &Options) -> Result<Settings, OptionsError> {
             }
             _ => {
                 return Err(bad(
-                    "unknown sqp option (known: tol, acceptable_tol, constr_viol_tol, max_iter, qp_max_iter, print_level, linear_solver, qp_solver, restoration_proximal, elastic)",
+                    "unknown sqp option (known: tol, acceptable_tol, constr_viol_tol, max_iter, qp_max_iter, print_level, linear_solver, qp_solver, restoration_proximal, elastic, active_set)",
                 ))
             }
         }

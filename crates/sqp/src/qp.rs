@@ -71,6 +71,10 @@ const START_FLOOR: f64 = 1e-2;
 /// stalled: 20 against 19 of the 22 thesis cases converge.)
 const CENTRING_HELD: f64 = 0.1;
 
+/// Long steps in a row that leave the primal residual in place before the
+/// QP is called inconsistent.
+const STUCK_STEPS: usize = 5;
+
 /// The largest relative dual residual of an inexact QP solution that is used.
 const INEXACT: f64 = 1e-3;
 
@@ -332,6 +336,8 @@ pub(crate) fn solve(kkt: &mut Kkt, qp: &QpProblem, tol: f64, max_iter: usize) ->
     let mut failure = None;
     let mut iterations = 0;
     let mut residuals: [f64; 3];
+    // Consecutive long steps that left the primal residual in place.
+    let (mut stuck, mut last_rp, mut last_alpha_p) = (0usize, f64::INFINITY, 0.0f64);
     loop {
         // Residuals.
         v[..n].copy_from_slice(&y[..n]);
@@ -400,6 +406,24 @@ pub(crate) fn solve(kkt: &mut Kkt, qp: &QpProblem, tol: f64, max_iter: usize) ->
         if iterations >= max_iter {
             failure = Some(format!(
                 "no convergence in {max_iter} iterations (dual {rd_norm:.1e}, primal {rp_norm:.1e}, mu {mu:.1e})"
+            ));
+            break;
+        }
+        // A step of length α removes the fraction α of the primal residual
+        // when the rows can be met; long steps that remove nothing say they
+        // cannot (the Newton systems are solved only in the least-squares
+        // sense there). This ends the sagittal arm's inconsistent first QPs
+        // after 48 and 119 iterations instead of 200 each, and none of the
+        // consistent gait's slow QPs, whose long steps remove 17 % or more.
+        if last_alpha_p >= 0.5 && rp_norm >= 0.99 * last_rp && rp_norm / pnorm > tol {
+            stuck += 1;
+        } else {
+            stuck = 0;
+        }
+        last_rp = rp_norm;
+        if stuck >= STUCK_STEPS {
+            failure = Some(format!(
+                "long steps leave the rows unmet: the linearised constraints look inconsistent (primal {rp_norm:.1e}, mu {mu:.1e})"
             ));
             break;
         }
@@ -556,6 +580,7 @@ pub(crate) fn solve(kkt: &mut Kkt, qp: &QpProblem, tol: f64, max_iter: usize) ->
             }
         };
 
+        last_alpha_p = alpha_p;
         for j in 0..total {
             y[j] += alpha_p * dy[j];
             if has_lo[j] {

@@ -10,6 +10,7 @@ use std::time::{Duration, Instant};
 use nlp::{IterInfo, Observer, ProblemData};
 use sparse::Kind;
 
+use crate::active::{self, ActiveSet};
 use crate::eval::{Evaluator, Scaling};
 use crate::filter::{Filter, Verdict};
 use crate::kkt::Kkt;
@@ -54,7 +55,34 @@ pub struct Settings {
     /// Nor did it rescue the consistent gait at N_t = 64 with N_k = 33,
     /// whose plain step QPs failed at every iterate.
     pub elastic: bool,
+    /// Each step QP is solved first on the previous QP's active set
+    /// ([`crate::active`]), the interior-point QP only where that guess
+    /// does not settle. On by default: over the 22 thesis cases (`bench
+    /// --backend ipopt,sqp --option ipopt:bound_relax_factor=0`, one run
+    /// with each setting) both converge on 20 and agree with Ipopt on 17;
+    /// with it the SQP took 15.3 s in all against 38.5 s (weightlifting
+    /// α_cc fails after 7.0 s instead of 30.1 s; the muscle arm's α_ct took
+    /// 1.20 s instead of 0.39 s), and weightlifting α_ct reaches another
+    /// local optimum, 13.8 instead of 1.31 (Ipopt: 2196). On the
+    /// consistent gait it never settles: its faces are singular.
+    pub active_set: bool,
 }
+
+/// The iteration limit of the step QPs until one has been solved. The
+/// first linearisations, far from feasible, are often inconsistent, and a
+/// QP that cannot be solved then ran to the full limit before restoration
+/// took over (the consistent gait at N_t = 128: three QPs of 200
+/// iterations in the first two SQP iterations). The consistent ones took
+/// 43 or fewer there.
+const FIRST_QP_ITER: usize = 60;
+
+/// The iteration limit of a restoration QP that can still be retried with
+/// a larger proximal weight: the gait's restoration QPs with the smallest
+/// weight stalled at the full limit of 200, where the retry solved in 12.
+const RESTORATION_TRY_ITER: usize = 50;
+
+/// The corrections of an active-set guess before it is given up.
+const ACTIVE_MAX_ITER: usize = 5;
 
 /// Which solver takes the QP subproblems.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -65,10 +93,45 @@ pub enum QpSolver {
     Clarabel,
 }
 
-fn solve_qp(settings: &Settings, what: &str, kkt: &mut Kkt, qp: &QpProblem, tol: f64) -> QpResult {
+/// Solves a QP: on the active set `guess` first where there is one (see
+/// [`crate::active`]), by the QP solver of the settings where that fails.
+/// Returns the solution and its active set (`None` in elastic mode).
+fn solve_qp(
+    settings: &Settings,
+    what: &str,
+    kkt: &mut Kkt,
+    qp: &QpProblem,
+    tol: f64,
+    guess: Option<&ActiveSet>,
+    max_iter: usize,
+) -> (QpResult, Option<ActiveSet>) {
+    if let (Some(guess), true, None) = (guess, settings.active_set, qp.elastic) {
+        match active::solve(kkt, qp, guess, tol, ACTIVE_MAX_ITER) {
+            Ok((result, set)) => {
+                if settings.print_level > 1 {
+                    let [dual, primal, _] = result.residuals;
+                    println!(
+                        "     {what} QP on an active set of {} (guessed {}): {} factorisations, dual {dual:.1e}, primal {primal:.1e}",
+                        set.len(),
+                        guess.len(),
+                        result.iterations
+                    );
+                }
+                return (result, Some(set));
+            }
+            Err(why) => {
+                if settings.print_level > 1 {
+                    println!(
+                        "     {what} QP: active set of {} given up: {why}",
+                        guess.len()
+                    );
+                }
+            }
+        }
+    }
     let result = match settings.qp_solver {
-        QpSolver::Ipm => qp::solve(kkt, qp, tol, settings.qp_max_iter),
-        QpSolver::Clarabel => crate::conic::solve(kkt, qp, tol, settings.qp_max_iter),
+        QpSolver::Ipm => qp::solve(kkt, qp, tol, max_iter),
+        QpSolver::Clarabel => crate::conic::solve(kkt, qp, tol, max_iter),
     };
     if settings.print_level > 1 {
         let [dual, primal, mu] = result.residuals;
@@ -78,7 +141,9 @@ fn solve_qp(settings: &Settings, what: &str, kkt: &mut Kkt, qp: &QpProblem, tol:
             result.failure.as_ref().map(|f| format!(", failed: {f}")).unwrap_or_default()
         );
     }
-    result
+    let set =
+        (result.failure.is_none() && qp.elastic.is_none()).then(|| ActiveSet::of(qp, &result));
+    (result, set)
 }
 
 impl Default for Settings {
@@ -95,6 +160,7 @@ impl Default for Settings {
             qp_solver: QpSolver::Ipm,
             restoration_proximal: None,
             elastic: false,
+            active_set: true,
         }
     }
 }
@@ -368,6 +434,9 @@ pub(crate) fn solve(
     let mut last_convex = (RHO_MIN * 10.0, 0.0f64);
     let mut step_norm = f64::NAN;
     let mut qp_tol = f64::INFINITY;
+    // The active set of the last step's QP, the next one's first guess.
+    let mut guess: Option<ActiveSet> = None;
+    let mut solved_one = false;
     let mut elastic_nu = ELASTIC_MIN;
     let (mut d_lo, mut d_up) = (vec![0.0; n], vec![0.0; n]);
     let mut grad_l = vec![0.0; n];
@@ -512,7 +581,7 @@ pub(crate) fn solve(
 
         // The QP step, then the filter line search with one second-order
         // correction; restoration when the QP fails or no step is accepted.
-        let mut taken: Option<(f64, Vec<f64>, QpResult)> = None;
+        let mut taken: Option<(f64, Vec<f64>, QpResult, Option<ActiveSet>)> = None;
         let mut trial_error: Option<String> = None;
         let mut qp_failure: Option<String> = None;
         if !restoring {
@@ -550,7 +619,20 @@ pub(crate) fn solve(
                 elastic,
                 row_tol: Some(&row_tol),
             };
-            let mut qp = solve_qp(settings, "step", &mut kkt, &problem, qp_tol);
+            let (mut qp, mut qp_set) = solve_qp(
+                settings,
+                "step",
+                &mut kkt,
+                &problem,
+                qp_tol,
+                guess.as_ref(),
+                if solved_one {
+                    settings.qp_max_iter
+                } else {
+                    settings.qp_max_iter.min(FIRST_QP_ITER)
+                },
+            );
+            solved_one |= qp.failure.is_none();
             outcome.qp_iterations += qp.iterations;
             // A QP that fails is solved again in elastic mode, before restoration.
             if qp.failure.is_some() && settings.elastic {
@@ -565,6 +647,7 @@ pub(crate) fn solve(
                     &mut outcome,
                 ) {
                     qp = e;
+                    qp_set = None;
                     elastic = Some(nu);
                     elastic_nu = nu;
                 }
@@ -595,7 +678,7 @@ pub(crate) fn solve(
                             filter.add(viol_l1, s.f);
                         }
                         trial.f = f_t;
-                        taken = Some((alpha, qp.d.clone(), qp.clone()));
+                        taken = Some((alpha, qp.d.clone(), qp.clone(), qp_set.clone()));
                         break;
                     }
                     if alpha == 1.0 && !tried_soc && theta_t >= viol_l1 && theta_t.is_finite() {
@@ -613,7 +696,15 @@ pub(crate) fn solve(
                             elastic,
                             row_tol: Some(&row_tol),
                         };
-                        let soc = solve_qp(settings, "correction", &mut kkt, &problem, qp_tol);
+                        let (soc, soc_set) = solve_qp(
+                            settings,
+                            "correction",
+                            &mut kkt,
+                            &problem,
+                            qp_tol,
+                            qp_set.as_ref(),
+                            settings.qp_max_iter,
+                        );
                         outcome.qp_iterations += soc.iterations;
                         if soc.failure.is_none() {
                             let (f_s, theta_s) = eval_or_fail!(try_point(
@@ -627,7 +718,7 @@ pub(crate) fn solve(
                                     filter.add(viol_l1, s.f);
                                 }
                                 trial.f = f_s;
-                                taken = Some((1.0, soc.d.clone(), soc));
+                                taken = Some((1.0, soc.d.clone(), soc, soc_set));
                                 break;
                             }
                         }
@@ -724,12 +815,18 @@ pub(crate) fn solve(
             let mut proximal = restoration_proximal;
             let qp = loop {
                 kkt.set_base(&vec![0.0; nnz_h], proximal * rho, &s.jac, rho);
-                let qp = solve_qp(
+                let (qp, _) = solve_qp(
                     settings,
                     "restoration",
                     &mut kkt,
                     &problem,
                     qp_tol.max(1e-10),
+                    None,
+                    if proximal < MAX_PROXIMAL {
+                        settings.qp_max_iter.min(RESTORATION_TRY_ITER)
+                    } else {
+                        settings.qp_max_iter
+                    },
                 );
                 outcome.qp_iterations += qp.iterations;
                 match &qp.failure {
@@ -765,7 +862,7 @@ pub(crate) fn solve(
                     keep.lambda.copy_from_slice(&lambda);
                     keep.z_lo.copy_from_slice(&zl);
                     keep.z_up.copy_from_slice(&zu);
-                    taken = Some((alpha, qp.d.clone(), keep));
+                    taken = Some((alpha, qp.d.clone(), keep, None));
                     break;
                 }
                 alpha *= 0.5;
@@ -777,7 +874,8 @@ pub(crate) fn solve(
                 );
             }
         }
-        let (alpha, step, multipliers) = taken.expect("a step or an early return");
+        let (alpha, step, multipliers, set) = taken.expect("a step or an early return");
+        guess = set;
         step_norm = alpha * inf_norm(&step);
         if settings.print_level > 1 {
             println!("     step: alpha {alpha:.2e}, |d| {:.2e}", inf_norm(&step));
@@ -820,7 +918,15 @@ fn elastic_step(
     let mut last: Option<(QpResult, f64, f64)> = None;
     loop {
         problem.elastic = Some(nu);
-        let e = solve_qp(settings, "elastic step", kkt, &problem, tol);
+        let (e, _) = solve_qp(
+            settings,
+            "elastic step",
+            kkt,
+            &problem,
+            tol,
+            None,
+            settings.qp_max_iter,
+        );
         outcome.qp_iterations += e.iterations;
         if e.failure.is_some() {
             break;
