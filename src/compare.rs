@@ -387,6 +387,8 @@ mod tests {
             wall_s: 0.5,
             callback_s: 0.1,
             linear_s: None,
+            factorizations: None,
+            qp_iterations: None,
             build_s: 0.0,
             peak_rss_mib: None,
             solve_rss_mib: None,

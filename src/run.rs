@@ -114,6 +114,14 @@ pub struct Run {
     /// solves, where the backend measures it (the SQP).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub linear_s: Option<f64>,
+    /// Numeric factorisations, all solves, where the backend counts them
+    /// (the SQP).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub factorizations: Option<usize>,
+    /// QP iterations summed over all solves, where the backend solves QPs
+    /// iteratively (the SQP).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub qp_iterations: Option<usize>,
     /// Time to transcribe the problem (s).
     pub build_s: f64,
     /// Peak resident memory of the process during the solves (MiB; Linux).
@@ -301,6 +309,7 @@ pub fn solve_case_from(case: &Case, start: Option<&Solved>) -> Result<Solved, Er
     let mut first: Option<Solution> = None;
     let (mut wall, mut callbacks) = (0.0, 0.0);
     let mut linear: Option<f64> = None;
+    let (mut factorizations, mut qp_iterations): (Option<usize>, Option<usize>) = (None, None);
     let mut optima: Vec<f64> = Vec::new();
     let solving = Instant::now();
     for k in 0..starts {
@@ -349,6 +358,14 @@ pub fn solve_case_from(case: &Case, start: Option<&Solved>) -> Result<Solved, Er
                     {
                         *a += t;
                     }
+                    for (a, t) in [
+                        (&mut again.factorizations, tried.factorizations),
+                        (&mut again.qp_iterations, tried.qp_iterations),
+                    ] {
+                        if let (Some(a), Some(t)) = (a, t) {
+                            *a += t;
+                        }
+                    }
                     again
                 }
             }
@@ -358,6 +375,12 @@ pub fn solve_case_from(case: &Case, start: Option<&Solved>) -> Result<Solved, Er
         callbacks += s.callback_time;
         if let Some(t) = s.linear_solver_time {
             *linear.get_or_insert(0.0) += t;
+        }
+        if let Some(f) = s.factorizations {
+            *factorizations.get_or_insert(0) += f;
+        }
+        if let Some(q) = s.qp_iterations {
+            *qp_iterations.get_or_insert(0) += q;
         }
         if s.status.kind.is_success() {
             if !optima
@@ -409,6 +432,8 @@ pub fn solve_case_from(case: &Case, start: Option<&Solved>) -> Result<Solved, Er
         wall_s: wall,
         callback_s: callbacks,
         linear_s: linear,
+        factorizations,
+        qp_iterations,
         build_s,
         peak_rss_mib,
         solve_rss_mib: peak_rss_mib

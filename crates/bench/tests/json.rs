@@ -80,3 +80,54 @@ fn json_has_the_documented_fields() {
     assert_eq!(col["matrix"].as_array().unwrap().len(), 5);
     std::fs::remove_file(&path).ok();
 }
+
+#[test]
+fn sqp_runs_count_their_factorisations_and_qp_iterations() {
+    let path = std::env::temp_dir().join(format!("bench-sqp-{}.json", std::process::id()));
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_bench"))
+        .args([
+            "--backend",
+            "ipopt,sqp",
+            "--model",
+            "arm_horizontal_small",
+            "--criterion",
+            "cc",
+            "--no-variants",
+            "--quiet",
+            "--json",
+        ])
+        .arg(&path)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();
+    std::fs::remove_file(&path).ok();
+    let runs = v["runs"].as_array().unwrap();
+    let run = |backend: &str| {
+        runs.iter()
+            .find(|r| r["backend"] == backend)
+            .unwrap_or_else(|| panic!("no {backend} run"))
+    };
+    let sqp = run("sqp");
+    let iterations = sqp["iterations"].as_u64().unwrap();
+    // Every SQP iteration factorises at least once (the convexification's
+    // inertia test) and solves at least one QP.
+    assert!(
+        sqp["factorizations"].as_u64().unwrap() >= iterations,
+        "{sqp}"
+    );
+    assert!(
+        sqp["qp_iterations"].as_u64().unwrap() >= iterations,
+        "{sqp}"
+    );
+    assert!(sqp["linear_s"].as_f64().unwrap() > 0.0, "{sqp}");
+    // Ipopt reports none of them: the fields are absent, not zero.
+    let ipopt = run("ipopt");
+    for key in ["factorizations", "qp_iterations", "linear_s"] {
+        assert!(ipopt.get(key).is_none(), "ipopt has {key}");
+    }
+}

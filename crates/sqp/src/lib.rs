@@ -216,6 +216,8 @@ impl Sqp {
             wall_time: start.elapsed().as_secs_f64(),
             callback_time: out.callback_time.as_secs_f64(),
             linear_solver_time: Some(out.linear_time.as_secs_f64()),
+            factorizations: Some(out.factorizations),
+            qp_iterations: Some(out.qp_iterations),
         };
         Ok(Detailed {
             solution,
