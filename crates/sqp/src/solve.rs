@@ -60,7 +60,7 @@ pub struct Settings {
     /// does not settle. On by default: over the 22 thesis cases (`bench
     /// --backend ipopt,sqp --option ipopt:bound_relax_factor=0`, one run
     /// with each setting) both converge on 20 and agree with Ipopt on 17;
-    /// with it the SQP took 15.3 s in all against 38.5 s (weightlifting
+    /// with it the SQP took 13.7 s in all against 37.4 s (weightlifting
     /// α_cc fails after 7.0 s instead of 30.1 s; the muscle arm's α_ct took
     /// 1.20 s instead of 0.39 s), and weightlifting α_ct reaches another
     /// local optimum, 13.8 instead of 1.31 (Ipopt: 2196). On the
