@@ -68,7 +68,8 @@ pub struct Settings {
     pub active_set: bool,
 }
 
-/// The iteration limit of the step QPs until one has been solved. The
+/// The iteration limit of the step QPs at infeasible points until one has
+/// been solved. The
 /// first linearisations, far from feasible, are often inconsistent, and a
 /// QP that cannot be solved then ran to the full limit before restoration
 /// took over (the consistent gait at N_t = 128: three QPs of 200
@@ -626,7 +627,8 @@ pub(crate) fn solve(
                 &problem,
                 qp_tol,
                 guess.as_ref(),
-                if solved_one {
+                // At a feasible point d = 0 meets the linearisation: no cap.
+                if solved_one || viol_l1 <= theta_floor {
                     settings.qp_max_iter
                 } else {
                     settings.qp_max_iter.min(FIRST_QP_ITER)
