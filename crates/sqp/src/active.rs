@@ -320,8 +320,9 @@ mod tests {
     use sparse::Kind;
 
     /// min ½‖d‖² − gᵀd over 0 ≤ d ≤ 1 with one row d0 + d1 ≥ 1.5 and one
-    /// equality d2 − d3 = 0: d = (0.75, 0.75, 0.5, 0.5) for g = (0, 0, 1, 0)
-    /// ... the row holds, d0 and d1 are interior.
+    /// equality d2 − d3 = 0. For g = (0, 0, 1, 0) the solution is
+    /// d = (0.75, 0.75, 0.5, 0.5): the row holds at its bound, no variable
+    /// is on one. Returns the KKT matrix and the QP's gradient −g.
     fn problem() -> (Kkt, Vec<f64>) {
         let hess: Vec<(usize, usize)> = (0..4).map(|i| (i, i)).collect();
         let jac = [(0, 0), (0, 1), (1, 2), (1, 3)];
