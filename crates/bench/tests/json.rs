@@ -1,25 +1,34 @@
 //! The bench's `--json` output is an interface: its field names are checked here.
 
-#[test]
-fn json_has_the_documented_fields() {
-    let path = std::env::temp_dir().join(format!("bench-{}.json", std::process::id()));
+/// Runs the bench with `args` and `--json path`; asserts that it succeeded.
+fn bench(args: &[&str], path: &std::path::Path) -> std::process::Output {
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_bench"))
-        .args([
-            "--backend",
-            "ipopt",
-            "--model",
-            "arm_sagittal",
-            "--criterion",
-            "all",
-            "--json",
-        ])
-        .arg(&path)
+        .args(args)
+        .arg("--json")
+        .arg(path)
         .output()
         .unwrap();
     assert!(
         out.status.success(),
         "{}",
         String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
+#[test]
+fn json_has_the_documented_fields() {
+    let path = std::env::temp_dir().join(format!("bench-{}.json", std::process::id()));
+    let out = bench(
+        &[
+            "--backend",
+            "ipopt",
+            "--model",
+            "arm_sagittal",
+            "--criterion",
+            "all",
+        ],
+        &path,
     );
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(
@@ -84,8 +93,8 @@ fn json_has_the_documented_fields() {
 #[test]
 fn sqp_runs_count_their_factorisations_and_qp_iterations() {
     let path = std::env::temp_dir().join(format!("bench-sqp-{}.json", std::process::id()));
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_bench"))
-        .args([
+    bench(
+        &[
             "--backend",
             "ipopt,sqp",
             "--model",
@@ -94,15 +103,8 @@ fn sqp_runs_count_their_factorisations_and_qp_iterations() {
             "cc",
             "--no-variants",
             "--quiet",
-            "--json",
-        ])
-        .arg(&path)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+        ],
+        &path,
     );
     let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();
     std::fs::remove_file(&path).ok();

@@ -116,23 +116,18 @@ pub(crate) fn solve(
     let equality: Vec<bool> = (0..m).map(|i| qp.r_lo[i] == qp.r_up[i]).collect();
     let mut set = guess.clone();
     // Sides without a bound, on fixed variables or on equality rows mean nothing.
+    let bounded = |side: Side, lo: f64, up: f64| match side {
+        Side::Free => true,
+        Side::Lower => lo.is_finite(),
+        Side::Upper => up.is_finite(),
+    };
     for j in 0..n {
-        let bounded = match set.vars[j] {
-            Side::Free => true,
-            Side::Lower => qp.d_lo[j].is_finite(),
-            Side::Upper => qp.d_up[j].is_finite(),
-        };
-        if kkt.is_fixed(j) || !bounded {
+        if kkt.is_fixed(j) || !bounded(set.vars[j], qp.d_lo[j], qp.d_up[j]) {
             set.vars[j] = Side::Free;
         }
     }
     for i in 0..m {
-        let bounded = match set.rows[i] {
-            Side::Free => true,
-            Side::Lower => qp.r_lo[i].is_finite(),
-            Side::Upper => qp.r_up[i].is_finite(),
-        };
-        if equality[i] || !bounded {
+        if equality[i] || !bounded(set.rows[i], qp.r_lo[i], qp.r_up[i]) {
             set.rows[i] = Side::Free;
         }
     }
@@ -179,18 +174,15 @@ pub(crate) fn solve(
                 -grad[j] - prod[j]
             };
         }
+        // Rows held at a bound meet it; dropped rows have a zero multiplier.
         for i in 0..m {
             let target = match set.rows[i] {
-                _ if equality[i] => qp.r_lo[i],
-                Side::Lower => qp.r_lo[i],
-                Side::Upper => qp.r_up[i],
-                Side::Free => f64::NAN,
+                _ if equality[i] => Some(qp.r_lo[i]),
+                Side::Lower => Some(qp.r_lo[i]),
+                Side::Upper => Some(qp.r_up[i]),
+                Side::Free => None,
             };
-            rhs[n + i] = if target.is_nan() {
-                0.0
-            } else {
-                target - qp.c[i] - prod[n + i]
-            };
+            rhs[n + i] = target.map_or(0.0, |t| t - qp.c[i] - prod[n + i]);
         }
         let error = kkt.solve(&rhs, &mut sol);
         if error > MAX_BACKWARD_ERROR {
@@ -304,7 +296,7 @@ pub(crate) fn solve(
             z_up,
             jd,
             iterations: iteration,
-            residuals: [dual_left / gnorm, primal_left.max(0.0) / pnorm, 0.0],
+            residuals: [dual_left / gnorm, primal_left / pnorm, 0.0],
             failure: None,
         };
         return Ok((result, set));
@@ -340,11 +332,10 @@ mod tests {
         (kkt, vec![0.0, 0.0, -1.0, 0.0])
     }
 
-    #[test]
-    fn a_wrong_guess_is_corrected_to_the_qps_solution() {
-        let (mut kkt, grad) = problem();
-        let qp = QpProblem {
-            grad: &grad,
+    /// The QP of [`problem`] with gradient `grad`.
+    fn boxed(grad: &[f64]) -> QpProblem<'_> {
+        QpProblem {
+            grad,
             c: &[0.0, 0.0],
             d_lo: &[0.0; 4],
             d_up: &[1.0; 4],
@@ -352,7 +343,13 @@ mod tests {
             r_up: &[f64::INFINITY, 0.0],
             elastic: None,
             row_tol: None,
-        };
+        }
+    }
+
+    #[test]
+    fn a_wrong_guess_is_corrected_to_the_qps_solution() {
+        let (mut kkt, grad) = problem();
+        let qp = boxed(&grad);
         // Guess: d0 on its upper bound, the row inactive.
         let guess = ActiveSet {
             vars: vec![Side::Upper, Side::Free, Side::Free, Side::Free],
@@ -379,16 +376,7 @@ mod tests {
         // The gradient pulls d2 and d3 past their upper bound 1: both held there.
         let (mut kkt, _) = problem();
         let grad = [0.0, 0.0, -3.0, -3.0];
-        let qp = QpProblem {
-            grad: &grad,
-            c: &[0.0, 0.0],
-            d_lo: &[0.0; 4],
-            d_up: &[1.0; 4],
-            r_lo: &[1.5, 0.0],
-            r_up: &[f64::INFINITY, 0.0],
-            elastic: None,
-            row_tol: None,
-        };
+        let qp = boxed(&grad);
         let guess = ActiveSet {
             vars: vec![Side::Free; 4],
             rows: vec![Side::Free; 2],
@@ -410,16 +398,7 @@ mod tests {
     #[test]
     fn a_guess_not_settled_within_its_limit_is_given_up() {
         let (mut kkt, grad) = problem();
-        let qp = QpProblem {
-            grad: &grad,
-            c: &[0.0, 0.0],
-            d_lo: &[0.0; 4],
-            d_up: &[1.0; 4],
-            r_lo: &[1.5, 0.0],
-            r_up: &[f64::INFINITY, 0.0],
-            elastic: None,
-            row_tol: None,
-        };
+        let qp = boxed(&grad);
         let guess = ActiveSet {
             vars: vec![Side::Upper, Side::Free, Side::Free, Side::Free],
             rows: vec![Side::Free, Side::Free],

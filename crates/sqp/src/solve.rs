@@ -69,12 +69,11 @@ pub struct Settings {
 }
 
 /// The iteration limit of the step QPs at infeasible points until one has
-/// been solved. The
-/// first linearisations, far from feasible, are often inconsistent, and a
-/// QP that cannot be solved then ran to the full limit before restoration
-/// took over (the consistent gait at N_t = 128: three QPs of 200
-/// iterations in the first two SQP iterations). The consistent ones took
-/// 43 or fewer there.
+/// been solved. The first linearisations, far from feasible, are often
+/// inconsistent, and a QP that cannot be solved then ran to the full limit
+/// before restoration took over (the consistent gait at N_t = 128: three
+/// QPs of 200 iterations in the first two SQP iterations; the first step
+/// QP that could be solved took 43).
 const FIRST_QP_ITER: usize = 60;
 
 /// The iteration limit of a restoration QP that can still be retried with
@@ -142,8 +141,9 @@ fn solve_qp(
             result.failure.as_ref().map(|f| format!(", failed: {f}")).unwrap_or_default()
         );
     }
-    let set =
-        (result.failure.is_none() && qp.elastic.is_none()).then(|| ActiveSet::of(qp, &result));
+    // The next QP's guess, only where it will be used.
+    let set = (settings.active_set && result.failure.is_none() && qp.elastic.is_none())
+        .then(|| ActiveSet::of(qp, &result));
     (result, set)
 }
 
