@@ -76,8 +76,8 @@ const FINDINGS: &[(&str, &str, &str, Finding, &str)] = &[
         "weightlifting",
         "cc",
         "sqp",
-        Finding::Fails,
-        "a QP fails at a feasible point (no convergence in 200 iterations, dual residual 2.6e-2) after 314 iterations, at 0.656 (Ipopt: 2.51); 189 iterations at 0.655 without the active-set QPs",
+        Finding::OtherObjective,
+        "another local optimum, 74% below Ipopt's (0.654 vs 2.51), after 322 iterations; a step QP failed at a feasible point and was solved again with the dual regularisation raised to 1e-8 (before that retry the solve failed there)",
     ),
 ];
 

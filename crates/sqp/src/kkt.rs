@@ -17,8 +17,10 @@ use sparse::{Factor, FactorError, Inertia, Kind, Pattern};
 
 /// Static regularisation of the primal diagonal (scaled units).
 pub(crate) const DELTA_PRIMAL: f64 = 1e-10;
-/// Static regularisation of the dual diagonal.
+/// Static regularisation of the dual diagonal, at the start of every solve.
 pub(crate) const DELTA_DUAL: f64 = 1e-10;
+/// The largest it is raised to (see [`Kkt::dual_reg`]).
+pub(crate) const DELTA_DUAL_MAX: f64 = 1e-6;
 
 /// An upper triangle in compressed columns: column starts, rows, values.
 pub(crate) type UpperCsc = (Vec<usize>, Vec<usize>, Vec<f64>);
@@ -48,6 +50,15 @@ pub(crate) struct Kkt {
     /// Scratch vectors of the refinement, kept between solves.
     refinement: sparse::Refinement,
     pub factorizations: usize,
+    /// The static regularisation of the dual diagonal: [`DELTA_DUAL`]
+    /// until the SQP raises it (a step QP that fails numerically). The
+    /// factorisation is unpivoted, and a dual pivot of 1e-10 under rows of
+    /// scaled norm up to 100 can grow its entries beyond what refinement
+    /// recovers; a larger one keeps it stable but leaves δ·λ in the rows
+    /// that refinement must remove, slowly where the rows are nearly
+    /// dependent (so it is not the default: with 1e-8 from the start the
+    /// gait failed and 20 of the 22 thesis cases converged).
+    pub dual_reg: f64,
 }
 
 impl Kkt {
@@ -135,6 +146,7 @@ impl Kkt {
             factor,
             time: Duration::ZERO,
             refinement: sparse::Refinement::default(),
+            dual_reg: DELTA_DUAL,
             factorizations: 0,
         })
     }
@@ -223,7 +235,7 @@ impl Kkt {
             }
         }
         for i in 0..self.m {
-            self.work[self.pattern.diagonal(self.n + i)] -= DELTA_DUAL;
+            self.work[self.pattern.diagonal(self.n + i)] -= self.dual_reg;
         }
         let start = Instant::now();
         let result = self.factor.factor(&self.work);

@@ -13,7 +13,7 @@ use sparse::Kind;
 use crate::active::{self, ActiveSet};
 use crate::eval::{Evaluator, Scaling};
 use crate::filter::{Filter, Verdict};
-use crate::kkt::Kkt;
+use crate::kkt::{Kkt, DELTA_DUAL_MAX};
 use crate::qp::{self, QpProblem, QpResult};
 
 /// The settings of one solve (see [`crate::native_options`]).
@@ -634,8 +634,29 @@ pub(crate) fn solve(
                     settings.qp_max_iter.min(FIRST_QP_ITER)
                 },
             );
-            solved_one |= qp.failure.is_none();
             outcome.qp_iterations += qp.iterations;
+            // At a feasible point d = 0 meets the linearisation, so a step QP
+            // that fails there fails numerically. On weightlifting α_cc the
+            // failing QPs' solves had componentwise backward errors of 1e-4
+            // from the second iteration on, with the right inertia: the
+            // unpivoted factorisation had lost its accuracy. Such a QP is
+            // solved again with 100 times the dual regularisation, which is
+            // kept for the rest of the solve.
+            while qp.failure.is_some() && viol_l1 <= theta_floor && kkt.dual_reg < DELTA_DUAL_MAX {
+                kkt.dual_reg = (100.0 * kkt.dual_reg).min(DELTA_DUAL_MAX);
+                let (retry, retry_set) = solve_qp(
+                    settings,
+                    "regularised step",
+                    &mut kkt,
+                    &problem,
+                    qp_tol,
+                    None,
+                    settings.qp_max_iter,
+                );
+                outcome.qp_iterations += retry.iterations;
+                (qp, qp_set) = (retry, retry_set);
+            }
+            solved_one |= qp.failure.is_none();
             // A QP that fails is solved again in elastic mode, before restoration.
             if qp.failure.is_some() && settings.elastic {
                 let nu = elastic_nu.max(10.0 * inf_norm(&lambda));
