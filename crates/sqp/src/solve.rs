@@ -637,9 +637,9 @@ pub(crate) fn solve(
             outcome.qp_iterations += qp.iterations;
             // At a feasible point d = 0 meets the linearisation, so a step QP
             // that fails there fails numerically. On weightlifting α_cc the
-            // failing QPs' solves had componentwise backward errors of 1e-4
-            // from the second iteration on, with the right inertia: the
-            // unpivoted factorisation had lost its accuracy. Such a QP is
+            // failing QPs' solves had componentwise backward errors of 3e-5
+            // to 2e-4 from the second iteration on: the unpivoted
+            // factorisation had lost its accuracy. Such a QP is
             // solved again with 100 times the dual regularisation, which is
             // kept for the rest of the solve.
             while qp.failure.is_some() && viol_l1 <= theta_floor && kkt.dual_reg < DELTA_DUAL_MAX {
