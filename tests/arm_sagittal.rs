@@ -98,7 +98,12 @@ fn the_solution_meets_its_boundary_values_and_bounds() {
 
 #[test]
 fn zero_end_accelerations_with_the_torque_bounds_are_reported_infeasible() {
-    for b in reference_backend() {
+    // The reference and the SQP, which is always built.
+    let mut backends = reference_backend();
+    if !backends.contains(&optcon::Backend::Sqp) {
+        backends.push(optcon::Backend::Sqp);
+    }
+    for b in backends {
         let s = solve(b, Criterion::Cc, Some("zero_end_acc"));
         assert!(!s.run.succeeded(), "{b}: {}", s.run.status);
         assert_eq!(

@@ -805,6 +805,13 @@ pub(crate) fn solve(
         if restoring {
             restoration_steps += 1;
             if restoration_steps > MAX_RESTORATION {
+                let removed = 1.0 - viol_l1 / restoration_entry;
+                if removed < RESTORATION_PROGRESS {
+                    fail!(
+                        Exit::Infeasible,
+                        format!("the restoration phase removed {:.1} % of the violation in {MAX_RESTORATION} steps (now {viol_l1:.3e} scaled, l1): a point of local infeasibility", 100.0 * removed)
+                    );
+                }
                 fail!(
                     Exit::LineSearchFailed,
                     format!("the restoration phase did not return to the filter in {MAX_RESTORATION} steps (violation {viol_l1:.3e} scaled, l1)")
@@ -1038,6 +1045,15 @@ const MAX_PROXIMAL: f64 = 1e-1;
 
 /// Restoration steps allowed before a solve gives up.
 const MAX_RESTORATION: usize = 30;
+
+/// The least fraction of its starting violation that a restoration phase
+/// of `MAX_RESTORATION` steps removes unless the point is called locally
+/// infeasible. (On the sagittal arm's infeasible `zero_end_acc` variant the
+/// largest row stayed at 0.101 for 48 iterations, and the last phase
+/// removed 8.7 % in its 30 steps. A phase returns once it has removed 10 %
+/// and the filter accepts the point; one that removed under a quarter in 30
+/// steps is creeping along a minimiser of the violation.)
+const RESTORATION_PROGRESS: f64 = 0.25;
 
 /// The ℓ1 weight of the violation in the restoration QPs (scaled units).
 const RESTORATION_PENALTY: f64 = 1e3;
