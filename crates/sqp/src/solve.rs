@@ -641,20 +641,30 @@ pub(crate) fn solve(
             // to 2e-4 from the second iteration on: the unpivoted
             // factorisation had lost its accuracy. Such a QP is
             // solved again with 100 times the dual regularisation, which is
-            // kept for the rest of the solve.
-            while qp.failure.is_some() && viol_l1 <= theta_floor && kkt.dual_reg < DELTA_DUAL_MAX {
-                kkt.dual_reg = (100.0 * kkt.dual_reg).min(DELTA_DUAL_MAX);
-                let (retry, retry_set) = solve_qp(
-                    settings,
-                    "regularised step",
-                    &mut kkt,
-                    &problem,
-                    qp_tol,
-                    None,
-                    settings.qp_max_iter,
-                );
-                outcome.qp_iterations += retry.iterations;
-                (qp, qp_set) = (retry, retry_set);
+            // kept for the rest of the solve. If no retry is solved, the
+            // first QP's failure stands and the regularisation is restored.
+            if qp.failure.is_some() && viol_l1 <= theta_floor {
+                let before = kkt.dual_reg;
+                while kkt.dual_reg < DELTA_DUAL_MAX {
+                    kkt.dual_reg = (100.0 * kkt.dual_reg).min(DELTA_DUAL_MAX);
+                    let (retry, retry_set) = solve_qp(
+                        settings,
+                        "regularised step",
+                        &mut kkt,
+                        &problem,
+                        qp_tol,
+                        None,
+                        settings.qp_max_iter,
+                    );
+                    outcome.qp_iterations += retry.iterations;
+                    if retry.failure.is_none() {
+                        (qp, qp_set) = (retry, retry_set);
+                        break;
+                    }
+                }
+                if qp.failure.is_some() {
+                    kkt.dual_reg = before;
+                }
             }
             solved_one |= qp.failure.is_none();
             // A QP that fails is solved again in elastic mode, before restoration.
