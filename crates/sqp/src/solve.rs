@@ -432,7 +432,7 @@ pub(crate) fn solve(
     let mut restoring = false;
     let mut restoration_entry = 0.0f64;
     let mut restoration_steps = 0usize;
-    let mut last_convex = (RHO_MIN * 10.0, 0.0f64);
+    let mut last_convex = (RHO_MIN * 10.0, 0.0f64, false);
     let mut step_norm = f64::NAN;
     let mut qp_tol = f64::INFINITY;
     // The active set of the last step's QP, the next one's first guess.
@@ -599,14 +599,28 @@ pub(crate) fn solve(
                             || (lambda[i] > 0.0 && r_up[i] - s.c[i] < lambda[i]))
                 })
                 .collect();
-            match convexify(&mut kkt, &hess, &s.jac, &pinned, &active_rows, last_convex) {
+            match convexify(
+                &mut kkt,
+                &hess,
+                &s.jac,
+                &pinned,
+                &active_rows,
+                &inequality,
+                last_convex,
+            ) {
                 Ok(found) => last_convex = found,
                 Err(msg) => fail!(Exit::QpFailed, msg),
             }
             if settings.print_level > 1 {
                 println!(
-                    "     convexified: rho {:.1e}, shift {:.1e}",
-                    last_convex.0, last_convex.1
+                    "     convexified: rho {:.1e}, shift {:.1e}{}",
+                    last_convex.0,
+                    last_convex.1,
+                    if last_convex.2 {
+                        " (convex on the null space)"
+                    } else {
+                        ""
+                    }
                 );
             }
             let mut elastic = None;
@@ -985,20 +999,36 @@ fn elastic_step(
     last.map(|(e, nu, _)| (e, nu))
 }
 
-/// The augmentation and shift of `B̃ = B + ρ J_Eᵀ J_E + δ I`: positive
-/// definite (the KKT matrix with every row relaxed has inertia `(n, m)`
-/// without regularised pivots), which makes the QPs' KKT matrices
-/// quasi-definite and their unpivoted LDLᵀ stable. `ρ` grows first (B
-/// positive definite on the equalities' null space needs no shift, by
-/// Finsler's lemma), then `δ` follows Ipopt's schedule. Leaves the base at `B̃`.
+/// The augmentation and shift of `B̃ = B + ρ J_Eᵀ J_E + δ I`, and whether
+/// the null-space test passed instead. First `B̃` positive definite (the
+/// KKT matrix with every inactive row relaxed has inertia `(n, m)` without
+/// regularised pivots), which makes the QPs' KKT matrices quasi-definite
+/// and their unpivoted LDLᵀ stable: ρ grows (B positive definite on the
+/// equalities' null space needs no shift, by Finsler's lemma). Where no ρ
+/// up to `RHO_MAX` passes, the KKT matrix itself, equality rows not
+/// relaxed, is tested at ρ = `RHO_MIN`: inertia `(n, m)` says `B` is
+/// convex on the null space, and the QP is solved without a shift, its
+/// `B̃` indefinite elsewhere. Only where that fails too does `δ` follow
+/// Ipopt's schedule. Leaves the base at `B̃`.
+///
+/// The null-space test is not the first: its KKT matrices are not
+/// quasi-definite, and with it first the muscle arm's α_ct and the gait
+/// ended "infeasible" and weightlifting α_cc took 1 522 iterations (19 of
+/// the 22 thesis cases converged). As the second test it took the
+/// sagittal arm's α_cc at N_t = 2048, where ρ = 1e6 left 17 negative
+/// eigenvalues and the shifts made convergence linear, from 62 to 19
+/// iterations, and the high jump with T = 0.4 s from 104 to 25; the other
+/// thesis cases kept their statuses (`bench --backend sqp`).
+#[allow(clippy::too_many_arguments)]
 fn convexify(
     kkt: &mut Kkt,
     hess: &[f64],
     jac: &[f64],
     pinned: &[bool],
     active_rows: &[bool],
-    last: (f64, f64),
-) -> Result<(f64, f64), String> {
+    inequality: &[bool],
+    last: (f64, f64, bool),
+) -> Result<(f64, f64, bool), String> {
     let (n, m) = (kkt.n, kkt.m);
     // Variables on an active bound leave the null space the test asks
     // about; active inequality rows restrict it like equalities.
@@ -1010,18 +1040,24 @@ fn convexify(
         .iter()
         .map(|&a| if a { 0.0 } else { RELAXED })
         .collect();
-    let pd = |kkt: &mut Kkt, rho: f64, shift: f64| {
+    let pd = |kkt: &mut Kkt, rho: f64, shift: f64, relax: &[f64]| {
         kkt.set_base(hess, shift, jac, rho);
-        matches!(kkt.factor(&sigma, &relax), Ok(i) if i.positive == n && i.negative == m && kkt.regularised() == 0)
+        matches!(kkt.factor(&sigma, relax), Ok(i) if i.positive == n && i.negative == m && kkt.regularised() == 0)
     };
-    let (last_rho, last_shift) = last;
+    let (last_rho, last_shift, _) = last;
     // Try a smaller augmentation than last time first, so ρ can come down.
     let mut rho = (last_rho / 10.0).max(RHO_MIN);
     while rho <= RHO_MAX {
-        if pd(kkt, rho, 0.0) {
-            return Ok((rho, 0.0));
+        if pd(kkt, rho, 0.0, &relax) {
+            return Ok((rho, 0.0, false));
         }
         rho *= 10.0;
+    }
+    let null_space: Vec<f64> = (0..m)
+        .map(|i| if inequality[i] { relax[i] } else { 0.0 })
+        .collect();
+    if pd(kkt, RHO_MIN, 0.0, &null_space) {
+        return Ok((RHO_MIN, 0.0, true));
     }
     rho = RHO_MAX;
     let mut shift = if last_shift > 0.0 {
@@ -1030,8 +1066,8 @@ fn convexify(
         1e-4
     };
     while shift <= 1e40 {
-        if pd(kkt, rho, shift) {
-            return Ok((rho, shift));
+        if pd(kkt, rho, shift, &relax) {
+            return Ok((rho, shift, false));
         }
         shift *= if last_shift == 0.0 { 100.0 } else { 8.0 };
     }
