@@ -1008,7 +1008,11 @@ fn elastic_step(
 /// up to `RHO_MAX` passes, the KKT matrix itself, equality rows not
 /// relaxed, is tested at ρ = `RHO_MIN`: inertia `(n, m)` says `B` is
 /// convex on the null space, and the QP is solved without a shift, its
-/// `B̃` indefinite elsewhere. Only where that fails too does `δ` follow
+/// `B̃` indefinite elsewhere. (The factorisation does not pivot and counts
+/// a pivot of the wrong sign as regularised, so this test passes only where
+/// the fill-reducing order eliminates each equality row before the
+/// variables whose curvature it must make up for; a failure may be a false
+/// negative, a pass never is.) Only where that fails too does `δ` follow
 /// Ipopt's schedule. Leaves the base at `B̃`.
 ///
 /// The null-space test is not the first: its KKT matrices are not
@@ -1269,4 +1273,66 @@ fn least_squares_multipliers(
         .map(|j| if at_up[j] { (-r[j]).max(0.0) } else { 0.0 })
         .collect();
     Some((lambda, zl2, zu2))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use sparse::Kind;
+
+    /// `convexify` on `B` with diagonal `b` and every off-diagonal entry
+    /// 0.01, one equality row `J = (j, 0, 0)`, nothing pinned. The row
+    /// touches one variable and `B` couples all three, so the ordering
+    /// eliminates the row first.
+    fn convexified(b: [f64; 3], j: f64) -> (f64, f64, bool) {
+        let mut kkt = Kkt::new(
+            3,
+            1,
+            &[(0, 0), (1, 0), (2, 0), (1, 1), (2, 1), (2, 2)],
+            &[(0, 0)],
+            vec![false; 3],
+            &[true],
+            Kind::Native,
+        )
+        .unwrap();
+        let e = 0.01;
+        convexify(
+            &mut kkt,
+            &[b[0], e, e, b[1], e, b[2]],
+            &[j],
+            &[false; 3],
+            &[false],
+            &[false],
+            (RHO_MIN * 10.0, 0.0, false),
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn a_convex_hessian_needs_neither_augmentation_nor_shift() {
+        assert_eq!(convexified([1.0, 1.0, 1.0], 1.0), (RHO_MIN, 0.0, false));
+    }
+
+    #[test]
+    fn convexity_on_the_null_space_alone_passes_without_a_shift() {
+        // B curves down along e₁ only, out of null(J) = span(e₂, e₃); B + ρJᵀJ
+        // is positive definite only for ρ > 1e8 with J = (1e-4, 0, 0).
+        assert_eq!(convexified([-1.0, 1.0, 1.0], 1e-4), (RHO_MIN, 0.0, true));
+        // With J = (1, 0, 0), ρ = 10 is enough: the augmentation comes first.
+        let (rho, shift, null_space) = convexified([-1.0, 1.0, 1.0], 1.0);
+        assert!(
+            rho > 1.0 && rho <= RHO_MAX && shift == 0.0 && !null_space,
+            "{rho} {shift}"
+        );
+    }
+
+    #[test]
+    fn negative_curvature_on_the_null_space_is_shifted() {
+        // B curves down along e₂, in null(J): only a shift above 1 helps.
+        let (rho, shift, null_space) = convexified([1.0, -1.0, 1.0], 1e-4);
+        assert!(
+            rho == RHO_MAX && shift > 1.0 && !null_space,
+            "{rho} {shift}"
+        );
+    }
 }
