@@ -808,12 +808,12 @@ pub(crate) fn solve(
                         fail!(exit, outcome.message.clone());
                     }
                 }
-                // No step from QPs that were solved: where those were solved
-                // only to their best iterate, their steps can be wrong for
-                // the reason above (the sagittal arm's α_qj at N_t = 64:
-                // step QPs stuck at dual residuals of 2e-3 for 200
-                // iterations). The iteration is repeated with 100 times
-                // the dual regularisation.
+                // No step from QPs that were solved, perhaps only to their
+                // best iterate, whose steps can then be wrong for the
+                // reason above (the sagittal arm's α_qj at N_t = 64: step
+                // QPs stuck at dual residuals of 2e-3 for 200 iterations).
+                // The iteration is repeated with 100 times the dual
+                // regularisation, until it reaches its largest.
                 if qp_failure.is_none() && kkt.dual_reg < DELTA_DUAL_MAX {
                     kkt.dual_reg = (100.0 * kkt.dual_reg).min(DELTA_DUAL_MAX);
                     if settings.print_level > 1 {
