@@ -1024,12 +1024,13 @@ fn elastic_step(
 /// up to `RHO_MAX` passes, the KKT matrix itself, equality rows not
 /// relaxed, is tested at ρ = `RHO_MIN`: inertia `(n, m)` says `B` is
 /// convex on the null space, and the QP is solved without a shift, its
-/// `B̃` indefinite elsewhere. (The factorisation does not pivot and counts
-/// a pivot of the wrong sign as regularised, so this test passes only where
+/// `B̃` indefinite elsewhere. (The native factorisation counts a pivot of
+/// the wrong sign as regularised, so with it this test passes only where
 /// the fill-reducing order eliminates each equality row before the
-/// variables whose curvature it must make up for; a failure may be a false
-/// negative, a pass never is.) Only where that fails too does `δ` follow
-/// Ipopt's schedule. Leaves the base at `B̃`.
+/// variables whose curvature it must make up for: a failure may be a false
+/// negative, a pass never is. SuiteSparse's LDL counts the pivots' signs,
+/// which is the inertia whatever the order.) Only where that fails too does
+/// `δ` follow Ipopt's schedule. Leaves the base at `B̃`.
 ///
 /// The null-space test is not the first: its KKT matrices are not
 /// quasi-definite, and with it first the muscle arm's α_ct and the gait
@@ -1297,31 +1298,39 @@ mod tests {
     use sparse::Kind;
 
     /// `convexify` on `B` with diagonal `b` and every off-diagonal entry
-    /// 0.01, one equality row `J = (j, 0, 0)`, nothing pinned. The row
-    /// touches one variable and `B` couples all three, so the ordering
-    /// eliminates the row first.
+    /// 0.01, one equality row `J = (j, 0, 0)`, nothing pinned, with every
+    /// factorisation of this build (which must agree). The row touches one
+    /// variable and `B` couples all three, so the ordering eliminates the
+    /// row first.
     fn convexified(b: [f64; 3], j: f64) -> (f64, f64, bool) {
-        let mut kkt = Kkt::new(
-            3,
-            1,
-            &[(0, 0), (1, 0), (2, 0), (1, 1), (2, 1), (2, 2)],
-            &[(0, 0)],
-            vec![false; 3],
-            &[true],
-            Kind::Native,
-        )
-        .unwrap();
-        let e = 0.01;
-        convexify(
-            &mut kkt,
-            &[b[0], e, e, b[1], e, b[2]],
-            &[j],
-            &[false; 3],
-            &[false],
-            &[false],
-            (RHO_MIN * 10.0, 0.0, false),
-        )
-        .unwrap()
+        let results: Vec<(f64, f64, bool)> = Kind::available()
+            .into_iter()
+            .map(|kind| {
+                let mut kkt = Kkt::new(
+                    3,
+                    1,
+                    &[(0, 0), (1, 0), (2, 0), (1, 1), (2, 1), (2, 2)],
+                    &[(0, 0)],
+                    vec![false; 3],
+                    &[true],
+                    kind,
+                )
+                .unwrap();
+                let e = 0.01;
+                convexify(
+                    &mut kkt,
+                    &[b[0], e, e, b[1], e, b[2]],
+                    &[j],
+                    &[false; 3],
+                    &[false],
+                    &[false],
+                    (RHO_MIN * 10.0, 0.0, false),
+                )
+                .unwrap()
+            })
+            .collect();
+        assert!(results.iter().all(|r| *r == results[0]), "{results:?}");
+        results[0]
     }
 
     #[test]
