@@ -58,3 +58,46 @@ fn the_jerk_criterion_and_the_consistent_gait_end_solved_on_the_thesis_grid() {
     );
     assert!(gait.iterations <= 30, "{} iterations", gait.iterations);
 }
+
+/// The SQP on the pure-Rust LDLᵀ takes the iterates it takes on SuiteSparse
+/// (same AMD order, same unpivoted factorisation): the gait and the high
+/// jump, which ended "infeasible" on the pure-Rust factorisation while it
+/// regularised pivots of the wrong sign, solve on both to the same point.
+#[test]
+fn the_pure_rust_factorisation_takes_the_suitesparse_iterates() {
+    for name in ["gait", "high_jump"] {
+        let kinds: &[&str] = if cfg!(feature = "suitesparse") {
+            &["native", "suitesparse"]
+        } else {
+            &["native"]
+        };
+        let runs: Vec<Run> = kinds
+            .iter()
+            .map(|kind| {
+                let mut o = options();
+                o.set_native(
+                    "sqp",
+                    "linear_solver",
+                    nlp::NativeValue::Str(kind.to_string()),
+                );
+                let m = model(name);
+                let nt = m.problem.nt;
+                solve_run(&m, None, Criterion::Ct, Backend::Sqp, nt, o)
+            })
+            .collect();
+        for run in &runs {
+            assert_eq!(run.status, "solved", "{name}: {}", run.status_message);
+        }
+        if let [native, suitesparse] = &runs[..] {
+            assert_eq!(native.iterations, suitesparse.iterations, "{name}");
+            let rel =
+                (native.objective - suitesparse.objective).abs() / suitesparse.objective.abs();
+            assert!(
+                rel <= 1e-12,
+                "{name}: {} against {} ({rel:.1e})",
+                native.objective,
+                suitesparse.objective
+            );
+        }
+    }
+}

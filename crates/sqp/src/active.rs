@@ -158,7 +158,7 @@ pub(crate) fn solve(
             };
         }
         match kkt.factor(&sigma, &dual) {
-            Ok(i) if i.positive == n && i.negative == m && kkt.regularised() == 0 => {}
+            Ok(i) if i.positive == n && i.negative == m => {}
             Ok(i) => {
                 return Err(format!(
                     "the Hessian is not positive definite on the face (inertia {}, {}, {})",

@@ -128,8 +128,16 @@ impl Kkt {
                 }
             })
             .collect();
-        let signs: Vec<i8> = (0..n + m).map(|i| if i < n { 1 } else { -1 }).collect();
-        let factor = kind.factor(&pattern, Some(&signs))?;
+        // No expected signs: the pure-Rust LDLᵀ then factorises exactly as
+        // SuiteSparse's LDL does (same AMD order, same pivots, the inertia
+        // counted from them). With the signs, its dynamic regularisation
+        // replaced the pivots of a matrix that is not quasi-definite (the
+        // null-space test's, the QPs' after it) and hid their inertia: 15
+        // of the 22 thesis cases converged (the gait and the high jump
+        // did not), against 21 of 22 without, iterate for iterate the
+        // SuiteSparse build's (`bench --backend sqp --option
+        // sqp:linear_solver=native`).
+        let factor = kind.factor(&pattern, None)?;
         let nnz = pattern.nonzeros();
         Ok(Kkt {
             n,
@@ -242,11 +250,6 @@ impl Kkt {
         self.time += start.elapsed();
         self.factorizations += 1;
         result
-    }
-
-    /// Pivots the last factorisation regularised dynamically.
-    pub fn regularised(&self) -> usize {
-        self.factor.regularised()
     }
 
     /// The gradient of the augmented QP. The base holds `B + ρ J_Eᵀ J_E`, so

@@ -239,7 +239,9 @@ impl Solver for Sqp {
 
     fn availability(&self) -> Availability {
         let linear = match Kind::default_available() {
-            Kind::SuiteSparse => "SuiteSparse LDL 2.2 + AMD 2.4 (libsuitesparse-dev)",
+            Kind::SuiteSparse => {
+                "SuiteSparse LDL 2.2 + AMD 2.4 (libsuitesparse-dev; linear_solver=native: pure-Rust LDLᵀ + AMD)"
+            }
             Kind::Native => "pure-Rust LDLᵀ + AMD",
         };
         Availability::Available {

@@ -38,10 +38,8 @@ pub struct Settings {
     /// The QP solver.
     pub qp_solver: QpSolver,
     /// The proximal weight of the restoration QPs, relative to ρ; `None`:
-    /// 1e-6 with SuiteSparse, 1e-3 with the pure-Rust factorisation. 1e-6
-    /// solves the high jump at N_t = 32 (all four variants), where 1e-3
-    /// crawls in restoration; the pure-Rust LDLᵀ then fails on the sagittal
-    /// arm (10 instead of 16 of the bench's 22 cases at N_t = 16).
+    /// 1e-6, which solves the high jump at N_t = 32 (all four variants),
+    /// where 1e-3 crawls in restoration.
     pub restoration_proximal: Option<f64>,
     /// A step QP that fails is solved again in elastic mode (an ℓ1 penalty
     /// on the linearised rows' violation, which makes every linearisation
@@ -290,13 +288,7 @@ pub(crate) fn solve(
     let (n, m) = (data.n, data.m);
     let fixed: Vec<bool> = (0..n).map(|j| data.x_lower[j] == data.x_upper[j]).collect();
     let equality: Vec<bool> = (0..m).map(|i| data.g_lower[i] == data.g_upper[i]).collect();
-    let restoration_proximal =
-        settings
-            .restoration_proximal
-            .unwrap_or(match settings.linear_solver {
-                Kind::SuiteSparse => 1e-6,
-                Kind::Native => 1e-3,
-            });
+    let restoration_proximal = settings.restoration_proximal.unwrap_or(1e-6);
     let mut kkt = Kkt::new(
         n,
         m,
@@ -1024,13 +1016,10 @@ fn elastic_step(
 /// up to `RHO_MAX` passes, the KKT matrix itself, equality rows not
 /// relaxed, is tested at ρ = `RHO_MIN`: inertia `(n, m)` says `B` is
 /// convex on the null space, and the QP is solved without a shift, its
-/// `B̃` indefinite elsewhere. (The native factorisation counts a pivot of
-/// the wrong sign as regularised, so with it this test passes only where
-/// the fill-reducing order eliminates each equality row before the
-/// variables whose curvature it must make up for: a failure may be a false
-/// negative, a pass never is. SuiteSparse's LDL counts the pivots' signs,
-/// which is the inertia whatever the order.) Only where that fails too does
-/// `δ` follow Ipopt's schedule. Leaves the base at `B̃`.
+/// `B̃` indefinite elsewhere (the pivots' signs are the inertia whatever
+/// the order, by Sylvester's law, wherever the unpivoted LDLᵀ exists).
+/// Only where that fails too does `δ` follow Ipopt's schedule. Leaves the
+/// base at `B̃`.
 ///
 /// The null-space test is not the first: its KKT matrices are not
 /// quasi-definite, and with it first the muscle arm's α_ct and the gait
@@ -1063,7 +1052,7 @@ fn convexify(
         .collect();
     let pd = |kkt: &mut Kkt, rho: f64, shift: f64, relax: &[f64]| {
         kkt.set_base(hess, shift, jac, rho);
-        matches!(kkt.factor(&sigma, relax), Ok(i) if i.positive == n && i.negative == m && kkt.regularised() == 0)
+        matches!(kkt.factor(&sigma, relax), Ok(i) if i.positive == n && i.negative == m)
     };
     let (last_rho, last_shift, _) = last;
     // Try a smaller augmentation than last time first, so ρ can come down.
