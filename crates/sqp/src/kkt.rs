@@ -252,6 +252,16 @@ impl Kkt {
         result
     }
 
+    /// Raises [`Kkt::dual_reg`] 100-fold, up to [`DELTA_DUAL_MAX`];
+    /// false where it is there already.
+    pub fn raise_dual_reg(&mut self) -> bool {
+        if self.dual_reg >= DELTA_DUAL_MAX {
+            return false;
+        }
+        self.dual_reg = (100.0 * self.dual_reg).min(DELTA_DUAL_MAX);
+        true
+    }
+
     /// The gradient of the augmented QP. The base holds `B + ρ J_Eᵀ J_E`, so
     /// the gradient gains `ρ J_Eᵀ (c_E − b_E)`: the objective then differs
     /// from the plain QP's by `½ρ‖J_E d + c_E − b_E‖²`, which vanishes with

@@ -13,7 +13,7 @@ use sparse::Kind;
 use crate::active::{self, ActiveSet};
 use crate::eval::{Evaluator, Scaling};
 use crate::filter::{Filter, Verdict};
-use crate::kkt::{Kkt, DELTA_DUAL_MAX};
+use crate::kkt::Kkt;
 use crate::qp::{self, QpProblem, QpResult};
 
 /// The settings of one solve (see [`crate::native_options`]).
@@ -424,7 +424,7 @@ pub(crate) fn solve(
     let mut restoring = false;
     let mut restoration_entry = 0.0f64;
     let mut restoration_steps = 0usize;
-    let mut last_convex = (RHO_MIN * 10.0, 0.0f64, false);
+    let mut last_convex = Convexity::START;
     let mut step_norm = f64::NAN;
     let mut qp_tol = f64::INFINITY;
     // The active set of the last step's QP, the next one's first guess.
@@ -606,9 +606,9 @@ pub(crate) fn solve(
             if settings.print_level > 1 {
                 println!(
                     "     convexified: rho {:.1e}, shift {:.1e}{}",
-                    last_convex.0,
-                    last_convex.1,
-                    if last_convex.2 {
+                    last_convex.rho,
+                    last_convex.shift,
+                    if last_convex.null_space {
                         " (convex on the null space)"
                     } else {
                         ""
@@ -651,8 +651,7 @@ pub(crate) fn solve(
             // first QP's failure stands and the regularisation is restored.
             if qp.failure.is_some() && viol_l1 <= theta_floor {
                 let before = kkt.dual_reg;
-                while kkt.dual_reg < DELTA_DUAL_MAX {
-                    kkt.dual_reg = (100.0 * kkt.dual_reg).min(DELTA_DUAL_MAX);
+                while kkt.raise_dual_reg() {
                     let (retry, retry_set) = solve_qp(
                         settings,
                         "regularised step",
@@ -806,8 +805,7 @@ pub(crate) fn solve(
                 // QPs stuck at dual residuals of 2e-3 for 200 iterations).
                 // The iteration is repeated with 100 times the dual
                 // regularisation, until it reaches its largest.
-                if qp_failure.is_none() && kkt.dual_reg < DELTA_DUAL_MAX {
-                    kkt.dual_reg = (100.0 * kkt.dual_reg).min(DELTA_DUAL_MAX);
+                if qp_failure.is_none() && kkt.raise_dual_reg() {
                     if settings.print_level > 1 {
                         println!(
                             "     no step: the dual regularisation raised to {:.0e}",
@@ -855,7 +853,7 @@ pub(crate) fn solve(
             let zero = vec![0.0; n];
             // Gauss–Newton on the equalities (the augmentation ρ J_Eᵀ J_E) plus
             // a proximal term, not the Lagrangian's curvature.
-            let rho = last_convex.0.max(1.0);
+            let rho = last_convex.rho.max(1.0);
             // Only the real bounds: the proximal term keeps the step short.
             let real_lo: Vec<f64> = (0..n).map(|j| data.x_lower[j] - s.x[j]).collect();
             let real_up: Vec<f64> = (0..n).map(|j| data.x_upper[j] - s.x[j]).collect();
@@ -1007,10 +1005,28 @@ fn elastic_step(
     last.map(|(e, nu, _)| (e, nu))
 }
 
+/// What [`convexify`] chose: the augmentation ρ, the shift δ, and whether
+/// the null-space test passed instead of a positive definite `B̃`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Convexity {
+    rho: f64,
+    shift: f64,
+    null_space: bool,
+}
+
+impl Convexity {
+    /// Before the first test: ρ one step above its least, so the first
+    /// test tries `RHO_MIN`.
+    const START: Convexity = Convexity {
+        rho: RHO_MIN * 10.0,
+        shift: 0.0,
+        null_space: false,
+    };
+}
+
 /// The augmentation and shift of `B̃ = B + ρ J_Eᵀ J_E + δ I`, and whether
 /// the null-space test passed instead. First `B̃` positive definite (the
-/// KKT matrix with every inactive row relaxed has inertia `(n, m)` without
-/// regularised pivots), which makes the QPs' KKT matrices quasi-definite
+/// KKT matrix with every inactive row relaxed has inertia `(n, m)`), which makes the QPs' KKT matrices quasi-definite
 /// and their unpivoted LDLᵀ stable: ρ grows (B positive definite on the
 /// equalities' null space needs no shift, by Finsler's lemma). Where no ρ
 /// up to `RHO_MAX` passes, the KKT matrix itself, equality rows not
@@ -1037,8 +1053,8 @@ fn convexify(
     pinned: &[bool],
     active_rows: &[bool],
     inequality: &[bool],
-    last: (f64, f64, bool),
-) -> Result<(f64, f64, bool), String> {
+    last: Convexity,
+) -> Result<Convexity, String> {
     let (n, m) = (kkt.n, kkt.m);
     // Variables on an active bound leave the null space the test asks
     // about; active inequality rows restrict it like equalities.
@@ -1054,12 +1070,16 @@ fn convexify(
         kkt.set_base(hess, shift, jac, rho);
         matches!(kkt.factor(&sigma, relax), Ok(i) if i.positive == n && i.negative == m)
     };
-    let (last_rho, last_shift, _) = last;
+    let (last_rho, last_shift) = (last.rho, last.shift);
     // Try a smaller augmentation than last time first, so ρ can come down.
     let mut rho = (last_rho / 10.0).max(RHO_MIN);
     while rho <= RHO_MAX {
         if pd(kkt, rho, 0.0, &relax) {
-            return Ok((rho, 0.0, false));
+            return Ok(Convexity {
+                rho,
+                shift: 0.0,
+                null_space: false,
+            });
         }
         rho *= 10.0;
     }
@@ -1067,7 +1087,11 @@ fn convexify(
         .map(|i| if inequality[i] { relax[i] } else { 0.0 })
         .collect();
     if pd(kkt, RHO_MIN, 0.0, &null_space) {
-        return Ok((RHO_MIN, 0.0, true));
+        return Ok(Convexity {
+            rho: RHO_MIN,
+            shift: 0.0,
+            null_space: true,
+        });
     }
     rho = RHO_MAX;
     let mut shift = if last_shift > 0.0 {
@@ -1077,7 +1101,11 @@ fn convexify(
     };
     while shift <= 1e40 {
         if pd(kkt, rho, shift, &relax) {
-            return Ok((rho, shift, false));
+            return Ok(Convexity {
+                rho,
+                shift,
+                null_space: false,
+            });
         }
         shift *= if last_shift == 0.0 { 100.0 } else { 8.0 };
     }
@@ -1313,8 +1341,9 @@ mod tests {
                     &[false; 3],
                     &[false],
                     &[false],
-                    (RHO_MIN * 10.0, 0.0, false),
+                    Convexity::START,
                 )
+                .map(|c| (c.rho, c.shift, c.null_space))
                 .unwrap()
             })
             .collect();
