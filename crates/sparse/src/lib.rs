@@ -211,8 +211,7 @@ impl Refinement {
         }
         x.copy_from_slice(b);
         factor.solve(x);
-        let mut norm = residual(pattern, exact, x, b, &mut self.r);
-        let mut error = backward_error(pattern, exact, x, b, &self.r, &mut self.scale);
+        let (mut norm, mut error) = residual(pattern, exact, x, b, &mut self.r, &mut self.scale);
         for _ in 0..max_steps {
             if error <= 4.0 * f64::EPSILON {
                 break;
@@ -221,8 +220,14 @@ impl Refinement {
             for ((t, a), d) in self.trial.iter_mut().zip(x.iter()).zip(&self.r) {
                 *t = a + d;
             }
-            let norm2 = residual(pattern, exact, &self.trial, b, &mut self.r2);
-            let error2 = backward_error(pattern, exact, &self.trial, b, &self.r2, &mut self.scale);
+            let (norm2, error2) = residual(
+                pattern,
+                exact,
+                &self.trial,
+                b,
+                &mut self.r2,
+                &mut self.scale,
+            );
             if error2 >= error {
                 break;
             }
@@ -241,30 +246,24 @@ impl Refinement {
     }
 }
 
-/// `max_i |r_i| / (|K| |x| + |b|)_i` over the rows with a nonzero scale
-/// (a row whose scale is zero has `b_i = 0` and only zero terms, so its
+/// `r = b − K x` in one pass over the matrix with the row scales
+/// `|K| |x| + |b|`; returns `‖r‖∞` and the componentwise backward error
+/// `max_i |r_i| / (|K| |x| + |b|)_i` over the rows with a nonzero scale (a
+/// row whose scale is zero has `b_i = 0` and only zero terms, so its
 /// residual is zero too).
-fn backward_error(
+fn residual(
     pattern: &Pattern,
     values: &[f64],
     x: &[f64],
     b: &[f64],
-    r: &[f64],
+    r: &mut [f64],
     scale: &mut [f64],
-) -> f64 {
-    for (s, v) in scale.iter_mut().zip(b) {
-        *s = v.abs();
-    }
-    pattern.abs_mul_add(values, x, scale);
+) -> (f64, f64) {
+    pattern.residual_and_scale(values, x, b, r, scale);
     r.iter()
         .zip(scale.iter())
-        .map(|(r, s)| if *s > 0.0 { r.abs() / s } else { 0.0 })
-        .fold(0.0f64, f64::max)
-}
-
-/// `r = b − K x`; returns `‖r‖∞`.
-fn residual(pattern: &Pattern, values: &[f64], x: &[f64], b: &[f64], r: &mut [f64]) -> f64 {
-    r.copy_from_slice(b);
-    pattern.mul_sub(values, x, r);
-    r.iter().fold(0.0f64, |m, v| m.max(v.abs()))
+        .fold((0.0f64, 0.0f64), |(norm, error), (r, s)| {
+            let e = if *s > 0.0 { r.abs() / s } else { 0.0 };
+            (norm.max(r.abs()), error.max(e))
+        })
 }

@@ -109,40 +109,58 @@ impl Pattern {
         values
     }
 
-    /// `out += |K| |x|` for the symmetric matrix with these values (the
-    /// scale of each row's terms, for componentwise backward errors).
-    pub fn abs_mul_add(&self, values: &[f64], x: &[f64], out: &mut [f64]) {
-        for j in 0..self.n {
-            let (xj, mut acc) = (x[j].abs(), 0.0);
-            for p in self.col_start[j]..self.col_start[j + 1] {
-                let i = self.rows[p];
-                let v = values[p].abs();
-                if i == j {
-                    acc += v * xj;
-                } else {
-                    acc += v * x[i].abs();
-                    out[i] += v * xj;
-                }
-            }
-            out[j] += acc;
-        }
+    /// Column `j`'s entries above the diagonal (rows and positions), and
+    /// the position of its diagonal, which every column stores last.
+    fn column(&self, j: usize) -> (std::ops::Range<usize>, usize) {
+        let (start, end) = (self.col_start[j], self.col_start[j + 1]);
+        (start..end - 1, end - 1)
     }
 
     /// `r −= K x` for the symmetric matrix with these values.
     pub fn mul_sub(&self, values: &[f64], x: &[f64], r: &mut [f64]) {
         for j in 0..self.n {
+            let (above, diagonal) = self.column(j);
             let (xj, mut acc) = (x[j], 0.0);
-            for p in self.col_start[j]..self.col_start[j + 1] {
-                let i = self.rows[p];
-                let v = values[p];
-                if i == j {
-                    acc += v * xj;
-                } else {
-                    acc += v * x[i];
-                    r[i] -= v * xj;
-                }
+            for (&i, &v) in self.rows[above.clone()].iter().zip(&values[above]) {
+                acc += v * x[i];
+                r[i] -= v * xj;
             }
+            acc += values[diagonal] * xj;
             r[j] -= acc;
+        }
+    }
+
+    /// In one pass over the matrix, `r = b − K x` (summed in the order of
+    /// [`Pattern::mul_sub`], so to its last bit) and `scale = |b| + |K| |x|`,
+    /// each row's terms' magnitudes, for componentwise backward errors.
+    pub fn residual_and_scale(
+        &self,
+        values: &[f64],
+        x: &[f64],
+        b: &[f64],
+        r: &mut [f64],
+        scale: &mut [f64],
+    ) {
+        r.copy_from_slice(b);
+        for (s, v) in scale.iter_mut().zip(b) {
+            *s = v.abs();
+        }
+        for j in 0..self.n {
+            let (above, diagonal) = self.column(j);
+            let xj = x[j];
+            let (mut acc, mut abs_acc) = (0.0, 0.0);
+            for (&i, &v) in self.rows[above.clone()].iter().zip(&values[above]) {
+                let xi = x[i];
+                acc += v * xi;
+                r[i] -= v * xj;
+                abs_acc += v.abs() * xi.abs();
+                scale[i] += v.abs() * xj.abs();
+            }
+            let d = values[diagonal];
+            acc += d * xj;
+            abs_acc += d.abs() * xj.abs();
+            r[j] -= acc;
+            scale[j] += abs_acc;
         }
     }
 
@@ -208,6 +226,23 @@ pub(crate) struct Permuted {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn one_pass_gives_the_residual_and_the_scale_of_every_row() {
+        // K = [[2, -1, 0], [-1, 0, 3], [0, 3, -4]], x = (1, -2, 0.5), b = (1, 1, -1).
+        let p = Pattern::new(3, &[(0, 0), (1, 0), (2, 1), (2, 2)]).unwrap();
+        let values = p.assemble(&[2.0, -1.0, 3.0, -4.0]);
+        let (x, b) = ([1.0, -2.0, 0.5], [1.0, 1.0, -1.0]);
+        let (mut r, mut scale) = ([0.0; 3], [0.0; 3]);
+        p.residual_and_scale(&values, &x, &b, &mut r, &mut scale);
+        // K x = (4, 0.5, -8).
+        assert_eq!(r, [-3.0, 0.5, 7.0]);
+        // |K| |x| = (4, 2.5, 8).
+        assert_eq!(scale, [5.0, 3.5, 9.0]);
+        let mut r2 = b;
+        p.mul_sub(&values, &x, &mut r2);
+        assert_eq!(r, r2);
+    }
 
     #[test]
     fn triplets_merge_mirror_and_duplicates() {
