@@ -8,8 +8,6 @@ use crate::{Factor, FactorError, Inertia};
 /// Pivots smaller than this count as zero (absolute: the matrices this
 /// crate serves come from scaled problems).
 const TINY: f64 = 1e-13;
-/// What a regularised pivot becomes.
-const DELTA: f64 = 1e-8;
 
 /// The AMD ordering of `pattern` (`perm[k]` is the original index of pivot `k`).
 pub(crate) fn amd_order(pattern: &Pattern) -> Vec<usize> {
@@ -66,9 +64,6 @@ pub struct NativeLdl {
     l_rows: Vec<usize>,
     l_values: Vec<f64>,
     d: Vec<f64>,
-    /// Expected pivot signs in the permuted order (empty: none expected).
-    signs: Vec<i8>,
-    regularised: usize,
     // Work arrays of the numeric phase.
     values: Vec<f64>,
     y: Vec<f64>,
@@ -78,16 +73,12 @@ pub struct NativeLdl {
 }
 
 impl NativeLdl {
-    /// Orders `pattern` by AMD and analyses it. `signs` (original order)
-    /// turns on the dynamic regularisation described at [`crate::Kind::factor`].
-    pub fn new(pattern: &Pattern, signs: Option<&[i8]>) -> NativeLdl {
+    /// Orders `pattern` by AMD and analyses it.
+    pub fn new(pattern: &Pattern) -> NativeLdl {
         let c = pattern.permuted(amd_order(pattern));
         let (parent, l_start) = symbolic(&c);
         let n = pattern.n();
         let nnz = l_start[n];
-        let signs = signs
-            .map(|s| c.perm.iter().map(|&i| s[i]).collect())
-            .unwrap_or_default();
         NativeLdl {
             values: vec![0.0; c.rows.len()],
             parent,
@@ -95,8 +86,6 @@ impl NativeLdl {
             l_values: vec![0.0; nnz],
             l_start,
             d: vec![0.0; n],
-            signs,
-            regularised: 0,
             y: vec![0.0; n],
             stack: vec![0; n],
             flag: vec![0; n],
@@ -116,11 +105,9 @@ impl Factor for NativeLdl {
         for (q, &p) in self.c.source.iter().enumerate() {
             self.values[q] = values[p];
         }
-        let (tiny, delta) = (TINY, DELTA);
         let none = usize::MAX;
         self.flag.fill(none);
         self.filled.fill(0);
-        self.regularised = 0;
         let mut inertia = Inertia::default();
         for k in 0..n {
             // Scatter column k of the upper triangle (row k of the lower) into y
@@ -163,13 +150,7 @@ impl Factor for NativeLdl {
             if !dk.is_finite() {
                 return Err(FactorError::Singular(k));
             }
-            if let Some(&sign) = self.signs.get(k) {
-                let sign = f64::from(sign);
-                if sign * dk < tiny {
-                    dk = sign * delta;
-                    self.regularised += 1;
-                }
-            } else if dk.abs() < tiny {
+            if dk.abs() < TINY {
                 if dk == 0.0 {
                     return Err(FactorError::Singular(k));
                 }
@@ -207,10 +188,6 @@ impl Factor for NativeLdl {
         for (k, &i) in self.c.perm.iter().enumerate() {
             rhs[i] = x[k];
         }
-    }
-
-    fn regularised(&self) -> usize {
-        self.regularised
     }
 
     fn factor_nonzeros(&self) -> usize {

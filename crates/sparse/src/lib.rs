@@ -17,8 +17,8 @@
 //! which by Sylvester's law are the signs of `K`'s eigenvalues.
 //!
 //! Implementations ([`Kind`]):
-//! - [`Kind::Native`]: pure Rust, an up-looking LDLᵀ with dynamic
-//!   regularisation of pivots whose sign is not the expected one;
+//! - [`Kind::Native`]: pure Rust, an up-looking LDLᵀ that stops at an
+//!   exactly zero pivot and counts pivots below 1e-13 as zero in the inertia;
 //! - [`Kind::SuiteSparse`] (feature `suitesparse`): Debian's SuiteSparse LDL
 //!   and AMD, the same algorithm in C, which stops at an exactly zero pivot.
 //!
@@ -28,7 +28,7 @@
 //! // [[4, 1], [1, -2]]: one positive and one negative eigenvalue.
 //! let pattern = Pattern::new(2, &[(0, 0), (1, 0), (1, 1)]).unwrap();
 //! let values = [4.0, 1.0, -2.0];
-//! let mut factor = Kind::Native.factor(&pattern, None).unwrap();
+//! let mut factor = Kind::Native.factor(&pattern).unwrap();
 //! let inertia = factor.factor(&pattern.assemble(&values)).unwrap();
 //! assert_eq!((inertia.positive, inertia.negative), (1, 1));
 //! let mut x = [5.0, -1.0];
@@ -84,10 +84,6 @@ pub trait Factor: Send {
     fn factor(&mut self, values: &[f64]) -> Result<Inertia, FactorError>;
     /// Overwrites `rhs` with `K⁻¹ rhs` for the last factorisation.
     fn solve(&self, rhs: &mut [f64]);
-    /// Pivots replaced by the dynamic regularisation in the last factorisation.
-    fn regularised(&self) -> usize {
-        0
-    }
     /// Non-zeros of `L` (below the diagonal).
     fn factor_nonzeros(&self) -> usize;
 }
@@ -137,17 +133,10 @@ impl Kind {
         }
     }
 
-    /// A factorisation of this kind for `pattern`. `signs`, where given,
-    /// holds the expected sign (+1 or −1) of every pivot in the original
-    /// order; the native implementation replaces a pivot of the wrong sign
-    /// or tiny magnitude by `sign · δ` and counts it ([`Factor::regularised`]).
-    pub fn factor(
-        self,
-        pattern: &Pattern,
-        signs: Option<&[i8]>,
-    ) -> Result<Box<dyn Factor>, FactorError> {
+    /// A factorisation of this kind for `pattern` (ordered and analysed).
+    pub fn factor(self, pattern: &Pattern) -> Result<Box<dyn Factor>, FactorError> {
         match self {
-            Kind::Native => Ok(Box::new(NativeLdl::new(pattern, signs))),
+            Kind::Native => Ok(Box::new(NativeLdl::new(pattern))),
             #[cfg(feature = "suitesparse")]
             Kind::SuiteSparse => Ok(Box::new(SuiteSparseLdl::new(pattern)?)),
             #[cfg(not(feature = "suitesparse"))]

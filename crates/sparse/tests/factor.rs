@@ -83,7 +83,7 @@ fn every_implementation_solves_quasi_definite_systems() {
             let (t, v) = kkt(n, m, 1e-3, seed);
             let pattern = Pattern::new(n + m, &t).unwrap();
             let values = pattern.assemble(&v);
-            let mut f = kind.factor(&pattern, None).unwrap();
+            let mut f = kind.factor(&pattern).unwrap();
             let inertia = f.factor(&values).unwrap();
             assert_eq!(
                 (inertia.positive, inertia.negative),
@@ -111,7 +111,7 @@ fn inertia_counts_negative_curvature() {
     // H = diag(2, -1, 3): with no constraints the inertia is (2, 1).
     for kind in Kind::available() {
         let pattern = Pattern::new(3, &[(0, 0), (1, 1), (2, 2), (2, 0)]).unwrap();
-        let mut f = kind.factor(&pattern, None).unwrap();
+        let mut f = kind.factor(&pattern).unwrap();
         let inertia = f.factor(&pattern.assemble(&[2.0, -1.0, 3.0, 0.5])).unwrap();
         assert_eq!((inertia.positive, inertia.negative), (2, 1), "{kind:?}");
     }
@@ -121,31 +121,12 @@ fn inertia_counts_negative_curvature() {
 fn a_zero_pivot_is_an_error_without_expected_signs() {
     for kind in Kind::available() {
         let pattern = Pattern::new(2, &[(0, 0), (1, 1)]).unwrap();
-        let mut f = kind.factor(&pattern, None).unwrap();
+        let mut f = kind.factor(&pattern).unwrap();
         assert!(
             f.factor(&pattern.assemble(&[1.0, 0.0])).is_err(),
             "{kind:?}"
         );
     }
-}
-
-#[test]
-fn the_native_factor_regularises_wrong_signs_and_refinement_recovers() {
-    // [[1e-20, 1], [1, -1e-20]] is well conditioned but both pivots in the
-    // natural order are tiny: the first is regularised, refinement fixes it.
-    let pattern = Pattern::new(2, &[(0, 0), (1, 0), (1, 1)]).unwrap();
-    let values = pattern.assemble(&[1e-20, 1.0, -1e-20]);
-    let mut f = Kind::Native.factor(&pattern, Some(&[1, -1])).unwrap();
-    f.factor(&values).unwrap();
-    assert!(f.regularised() >= 1);
-    let b = [1.0, 2.0];
-    let mut x = [0.0; 2];
-    let res = refine(&pattern, &values, f.as_ref(), &b, &mut x, 10);
-    assert!(res < 1e-12, "residual {res}");
-    assert!(
-        (x[0] - 2.0).abs() < 1e-12 && (x[1] - 1.0).abs() < 1e-12,
-        "{x:?}"
-    );
 }
 
 #[test]
@@ -158,7 +139,7 @@ fn implementations_agree_on_the_same_system() {
     let solutions: Vec<Vec<f64>> = kinds
         .iter()
         .map(|k| {
-            let mut f: Box<dyn Factor> = k.factor(&pattern, None).unwrap();
+            let mut f: Box<dyn Factor> = k.factor(&pattern).unwrap();
             f.factor(&values).unwrap();
             let mut x = vec![0.0; 290];
             let res = refine(&pattern, &values, f.as_ref(), &b, &mut x, 5);
@@ -189,7 +170,7 @@ fn refinement_meets_the_constraint_rows_beside_huge_pinned_terms() {
     let regularised = pattern.assemble(&[1e12, 1.0, 1.0, 1.0, -1e-8]);
     let b = [1e10, 0.0, 1.0];
     for kind in Kind::available() {
-        let mut f = kind.factor(&pattern, Some(&[1, 1, -1])).unwrap();
+        let mut f = kind.factor(&pattern).unwrap();
         f.factor(&regularised).unwrap();
         let mut x = [0.0; 3];
         refine(&pattern, &exact, f.as_ref(), &b, &mut x, 10);

@@ -128,16 +128,15 @@ impl Kkt {
                 }
             })
             .collect();
-        // No expected signs: the pure-Rust LDLᵀ then factorises exactly as
-        // SuiteSparse's LDL does (same AMD order, same pivots, the inertia
-        // counted from them). With the signs, its dynamic regularisation
-        // replaced the pivots of a matrix that is not quasi-definite (the
-        // null-space test's, the QPs' after it) and hid their inertia: 15
-        // of the 22 thesis cases converged (the gait and the high jump
-        // did not), against 21 of 22 without, iterate for iterate the
-        // SuiteSparse build's (`bench --backend sqp --option
-        // sqp:linear_solver=native`).
-        let factor = kind.factor(&pattern, None)?;
+        // The pure-Rust LDLᵀ factorises exactly as SuiteSparse's LDL does
+        // (same AMD order, same pivots, the inertia counted from them). It
+        // once had a dynamic regularisation of pivots of an unexpected sign;
+        // that replaced the pivots of matrices that are not quasi-definite
+        // (the null-space test's, the QPs' after it) and hid their inertia:
+        // 15 of the 22 thesis cases converged (the gait and the high jump did
+        // not), against 21 of 22 without, iterate for iterate the SuiteSparse
+        // build's (`bench --backend sqp --option sqp:linear_solver=native`).
+        let factor = kind.factor(&pattern)?;
         let nnz = pattern.nonzeros();
         Ok(Kkt {
             n,
