@@ -59,13 +59,6 @@ const FINDINGS: &[(&str, &str, &str, Finding, &str)] = &[
         "another local optimum, 12% lower than Ipopt's",
     ),
     (
-        "arm_sagittal",
-        "ct",
-        "sqp",
-        Finding::OtherObjective,
-        "another local optimum, 0.6% above Ipopt's (0.18122 vs 0.18010 at N_t = 16)",
-    ),
-    (
         "high_jump",
         "ct",
         "nlopt",

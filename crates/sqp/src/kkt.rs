@@ -319,6 +319,16 @@ impl Kkt {
         self.time += start.elapsed();
         self.refinement.backward_error()
     }
+
+    /// Solves with the last factorisation alone, without refinement: for
+    /// directions whose accuracy matters little (the interior-point QP's
+    /// predictor, see [`crate::qp`]).
+    pub fn solve_unrefined(&mut self, rhs: &[f64], x: &mut [f64]) {
+        let start = Instant::now();
+        x.copy_from_slice(rhs);
+        self.factor.solve(x);
+        self.time += start.elapsed();
+    }
 }
 
 #[cfg(test)]

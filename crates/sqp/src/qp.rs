@@ -482,7 +482,16 @@ pub(crate) fn solve(kkt: &mut Kkt, qp: &QpProblem, tol: f64, max_iter: usize) ->
             for (k, a) in aux.iter().enumerate() {
                 rhs[n + a.row] -= a.coef * rho(n + k) / curvature(sigma[n + k]);
             }
-            kkt.solve(&rhs, &mut sol);
+            // The predictor only sets the centring and the second-order
+            // term, so it is solved unrefined; the corrector, the step
+            // taken, is refined. (Refining both: the sagittal arm's α_cc at
+            // N_t = 2048 in 19 SQP iterations and 17.0 s instead of 10 and
+            // 4.9 s; the 22 thesis cases keep their statuses and optima.)
+            if corrector {
+                kkt.solve(&rhs, &mut sol);
+            } else {
+                kkt.solve_unrefined(&rhs, &mut sol);
+            }
             dy[..n].copy_from_slice(&sol[..n]);
             dlam.copy_from_slice(&sol[n..]);
             for (k, a) in aux.iter().enumerate() {
