@@ -106,7 +106,10 @@ pub fn diagnose(
             StatusKind::EvaluationError => {
                 "hint: the model gives a non-finite value at the point named above: check its data there"
             }
-            _ => "hint: try another start (--starts N) or another backend",
+            // A fine grid solved cold can fail where the same grid started
+            // from a coarser one's solution succeeds (the SQP on the
+            // consistent gait at N_t = 512).
+            _ => "hint: try another start (--starts N), a coarser grid first (--continuation with --grid), or another backend",
         }
         .to_string(),
     );

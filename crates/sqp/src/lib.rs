@@ -260,13 +260,17 @@ impl Solver for Sqp {
     }
 
     fn estimate(&self, n_vars: usize, n_constraints: usize) -> Option<Estimate> {
-        // A rough guess, not yet measured: about 40 factor entries per KKT
-        // row (these problems are banded in time), 12 bytes each, plus the
-        // solver's vectors.
+        // Per KKT row, from `bench --backend sqp --grid` (the solve's
+        // memory and time per iteration): the sagittal arm's α_cc at
+        // N_t = 2048 (20 486 rows) took 44 MiB and 0.48 s per iteration,
+        // 2.2 kB and 2.3e-5 s per row; the consistent gait at N_t = 256
+        // (5 710 rows) 37 MiB and 0.68 s, 6.7 kB and 1.2e-4 s per row. The
+        // gait's figures, the larger, are the guess; time per iteration
+        // grows faster than the rows (`vendor-notes.md`).
         let rows = (n_vars + n_constraints) as f64;
         Some(Estimate {
-            bytes: rows * (40.0 * 12.0 + 400.0),
-            seconds_per_iteration: rows * 2e-6,
+            bytes: rows * 6.7e3,
+            seconds_per_iteration: rows * 1.2e-4,
         })
     }
 
