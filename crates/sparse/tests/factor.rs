@@ -118,7 +118,7 @@ fn inertia_counts_negative_curvature() {
 }
 
 #[test]
-fn a_zero_pivot_is_an_error_without_expected_signs() {
+fn a_zero_pivot_is_an_error() {
     for kind in Kind::available() {
         let pattern = Pattern::new(2, &[(0, 0), (1, 1)]).unwrap();
         let mut f = kind.factor(&pattern).unwrap();
