@@ -60,8 +60,8 @@ mod solve;
 use std::time::Instant;
 
 use nlp::{
-    Availability, Capabilities, Estimate, HessianMode, NativeValue, Nlp, Observer, Options,
-    OptionsError, ProblemData, Solution, SolveError, Solver, Status, StatusKind,
+    Availability, Capabilities, Estimate, HessianMode, Multipliers, NativeValue, Nlp, Observer,
+    Options, OptionsError, ProblemData, Solution, SolveError, Solver, Status, StatusKind,
 };
 use sparse::Kind;
 
@@ -193,10 +193,23 @@ impl Sqp {
         options: &Options,
         observer: &mut dyn Observer,
     ) -> Result<Detailed, SolveError> {
+        self.solve_from(nlp, options, None, observer)
+    }
+
+    /// [`Sqp::solve_detailed`] with starting multipliers (the signs and
+    /// units of [`Solution`]'s), e.g. a coarser grid's moved onto this one.
+    pub fn solve_from(
+        &self,
+        nlp: &dyn Nlp,
+        options: &Options,
+        warm: Option<&Multipliers>,
+        observer: &mut dyn Observer,
+    ) -> Result<Detailed, SolveError> {
         let settings = native_options(options)?;
         let start = Instant::now();
         let data = ProblemData::gather(nlp, true)?;
-        let out = solve::solve(nlp, &data, &settings, observer).map_err(SolveError::Backend)?;
+        let out =
+            solve::solve(nlp, &data, &settings, warm, observer).map_err(SolveError::Backend)?;
         let max_violation = nlp::max_violation(nlp, &out.x).unwrap_or(f64::INFINITY);
         let solution = Solution {
             backend: BACKEND_NAME.into(),
@@ -255,7 +268,7 @@ impl Solver for Sqp {
             exact_hessian: true,
             max_vars: None,
             thread_safe: true,
-            warm_multipliers: false,
+            warm_multipliers: true,
         }
     }
 
@@ -281,6 +294,17 @@ impl Solver for Sqp {
         observer: &mut dyn Observer,
     ) -> Result<Solution, SolveError> {
         self.solve_detailed(nlp, options, observer)
+            .map(|d| d.solution)
+    }
+
+    fn solve_warm(
+        &self,
+        nlp: &dyn Nlp,
+        options: &Options,
+        observer: &mut dyn Observer,
+        warm: &Multipliers,
+    ) -> Result<Solution, SolveError> {
+        self.solve_from(nlp, options, Some(warm), observer)
             .map(|d| d.solution)
     }
 }

@@ -282,6 +282,7 @@ pub(crate) fn solve(
     nlp: &dyn nlp::Nlp,
     data: &ProblemData,
     settings: &Settings,
+    warm: Option<&nlp::Multipliers>,
     observer: &mut dyn Observer,
 ) -> Result<Outcome, String> {
     let start = Instant::now();
@@ -301,8 +302,22 @@ pub(crate) fn solve(
     .map_err(|e| format!("KKT analysis failed: {e}"))?;
     let mut eval = Evaluator::new(nlp, &data.jacobian);
     let nnz_h = data.hessian.len();
+    // Starting multipliers of the wrong lengths or not finite are ignored.
+    let warm = warm.filter(|w| {
+        w.lambda.len() == m
+            && w.z_lower.len() == n
+            && w.z_upper.len() == n
+            && w.lambda
+                .iter()
+                .chain(&w.z_lower)
+                .chain(&w.z_upper)
+                .all(|v| v.is_finite())
+    });
 
-    // Start inside the bounds (Ipopt's bound_push and bound_frac, 1e-2).
+    // Start inside the bounds (Ipopt's bound_push and bound_frac, 1e-2),
+    // or, with starting multipliers (a start near a solution), only within
+    // them: pushed off its active bounds such a start is no longer near.
+    let pushed = if warm.is_some() { 0.0 } else { 1e-2 };
     let mut x0 = data.x0.clone();
     for j in 0..n {
         let (lo, up) = (data.x_lower[j], data.x_upper[j]);
@@ -312,8 +327,8 @@ pub(crate) fn solve(
         }
         let gap = up - lo;
         let push = |b: f64| {
-            (1e-2 * b.abs().max(1.0)).min(if gap.is_finite() {
-                0.01 * gap
+            (pushed * b.abs().max(1.0)).min(if gap.is_finite() {
+                pushed * gap
             } else {
                 f64::INFINITY
             })
@@ -417,6 +432,16 @@ pub(crate) fn solve(
 
     let mut lambda = vec![0.0; m];
     let (mut zl, mut zu) = (vec![0.0; n], vec![0.0; n]);
+    // Starting multipliers, scaled as the outcome's are unscaled below.
+    if let Some(w) = warm {
+        for i in 0..m {
+            lambda[i] = w.lambda[i] * sf / sg[i];
+        }
+        for j in 0..n {
+            zl[j] = w.z_lower[j].max(0.0) * sf;
+            zu[j] = w.z_upper[j].max(0.0) * sf;
+        }
+    }
     let mut hess = vec![0.0; nnz_h];
     let theta_floor = 1e-2 * settings.tol * (m.max(1) as f64);
     let mut filter = Filter::new(violation(&s.c, &r_lo, &r_up).1, theta_floor);
