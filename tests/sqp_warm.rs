@@ -1,6 +1,7 @@
 //! The SQP takes starting multipliers (`Solver::solve_warm`): started at
 //! its own solution with that solution's multipliers it has nothing left to
-//! do, while the same point with zero multipliers is not yet stationary.
+//! do, while the same point with zero multipliers (also taken as given, so
+//! the start is the same) is not yet stationary.
 
 mod common;
 use common::{model, options};
@@ -45,6 +46,23 @@ fn a_solution_with_its_multipliers_is_a_solution_at_once() {
     );
     assert!((warm.objective - cold.objective).abs() <= 1e-9 * cold.objective.abs());
 
+    // The same start with zero multipliers: only the multipliers differ.
+    let zero = Multipliers {
+        lambda: vec![0.0; cold.lambda.len()],
+        z_lower: vec![0.0; cold.z_lower.len()],
+        z_upper: vec![0.0; cold.z_upper.len()],
+    };
+    let unweighted = sqp
+        .solve_warm(&problem, &o, &mut NoObserver, &zero)
+        .unwrap();
+    assert!(
+        unweighted.iterations > warm.iterations,
+        "zero multipliers at the same start: {} iterations, the solution's: {}",
+        unweighted.iterations,
+        warm.iterations
+    );
+
+    // Without multipliers the start is pushed inside the bounds, as cold.
     let primal_only = sqp.solve(&problem, &o).unwrap();
     assert!(
         primal_only.iterations > warm.iterations,

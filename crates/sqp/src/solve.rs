@@ -1051,8 +1051,9 @@ impl Convexity {
 
 /// The augmentation and shift of `B̃ = B + ρ J_Eᵀ J_E + δ I`, and whether
 /// the null-space test passed instead. First `B̃` positive definite (the
-/// KKT matrix with every inactive row relaxed has inertia `(n, m)`), which makes the QPs' KKT matrices quasi-definite
-/// and their unpivoted LDLᵀ stable: ρ grows (B positive definite on the
+/// KKT matrix with every inactive row relaxed has inertia `(n, m)`), which
+/// makes the QPs' KKT matrices quasi-definite and their unpivoted LDLᵀ
+/// stable: ρ grows (B positive definite on the
 /// equalities' null space needs no shift, by Finsler's lemma). Where no ρ
 /// up to `RHO_MAX` passes, the KKT matrix itself, equality rows not
 /// relaxed, is tested at ρ = `RHO_MIN`: inertia `(n, m)` says `B` is
