@@ -66,7 +66,7 @@ fn a_solution_with_its_multipliers_is_a_solution_at_once() {
     let primal_only = sqp.solve(&problem, &o).unwrap();
     assert!(
         primal_only.iterations > warm.iterations,
-        "zero multipliers: {} iterations, the solution's: {}",
+        "no multipliers: {} iterations, the solution's: {}",
         primal_only.iterations,
         warm.iterations
     );

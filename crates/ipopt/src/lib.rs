@@ -105,29 +105,6 @@ fn warm_start_defaults() -> [(&'static str, NativeValue); 7] {
     ]
 }
 
-/// Checks the lengths and values of a warm start against the problem.
-fn check_warm(w: &WarmStart, n: usize, m: usize) -> Result<(), SolveError> {
-    for (name, values, len) in [
-        ("lambda", &w.lambda, m),
-        ("z_lower", &w.z_lower, n),
-        ("z_upper", &w.z_upper, n),
-    ] {
-        if values.len() != len {
-            return Err(SolveError::Problem(format!(
-                "warm start: {name} has length {}, the problem needs {len}",
-                values.len()
-            )));
-        }
-        if let Some(i) = values.iter().position(|v| !v.is_finite()) {
-            return Err(SolveError::Problem(format!(
-                "warm start: {name}[{i}] = {} is not finite",
-                values[i]
-            )));
-        }
-    }
-    Ok(())
-}
-
 /// The library versions this backend was built against, e.g.
 /// `"Ipopt 3.11.9, MUMPS 5.5.1"`.
 pub fn versions() -> String {
@@ -166,7 +143,7 @@ impl Ipopt {
         let exact_hessian = options::uses_exact_hessian(&native);
         let data = ProblemData::gather(nlp, exact_hessian)?;
         if let Some(w) = warm {
-            check_warm(w, data.n, data.m)?;
+            w.check(data.n, data.m).map_err(SolveError::Problem)?;
             for (name, value) in warm_start_defaults() {
                 if !native.iter().any(|(k, _)| k == name) {
                     native.push((name.to_string(), value));

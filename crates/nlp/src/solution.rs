@@ -205,6 +205,30 @@ impl Multipliers {
             z_upper: solution.z_upper.clone(),
         }
     }
+
+    /// Whether these multipliers fit a problem of `n` variables and `m`
+    /// rows and are finite; `Err` says which entry does not.
+    pub fn check(&self, n: usize, m: usize) -> Result<(), String> {
+        for (name, values, len) in [
+            ("lambda", &self.lambda, m),
+            ("z_lower", &self.z_lower, n),
+            ("z_upper", &self.z_upper, n),
+        ] {
+            if values.len() != len {
+                return Err(format!(
+                    "warm start: {name} has length {}, the problem needs {len}",
+                    values.len()
+                ));
+            }
+            if let Some(i) = values.iter().position(|v| !v.is_finite()) {
+                return Err(format!(
+                    "warm start: {name}[{i}] = {} is not finite",
+                    values[i]
+                ));
+            }
+        }
+        Ok(())
+    }
 }
 
 /// What a solve of a given size is expected to need.
@@ -253,5 +277,28 @@ pub trait Solver {
     /// Solves `nlp` from its initial point without an observer.
     fn solve(&self, nlp: &dyn Nlp, options: &Options) -> Result<Solution, SolveError> {
         self.solve_observed(nlp, options, &mut crate::NoObserver)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Multipliers;
+
+    #[test]
+    fn multipliers_are_checked_for_length_and_finiteness() {
+        let w = Multipliers {
+            lambda: vec![1.0, -2.0],
+            z_lower: vec![0.0; 3],
+            z_upper: vec![0.5; 3],
+        };
+        assert_eq!(w.check(3, 2), Ok(()));
+        let short = w.check(3, 3).unwrap_err();
+        assert!(short.contains("lambda has length 2"), "{short}");
+        let bad = Multipliers {
+            z_upper: vec![0.5, f64::NAN, 0.5],
+            ..w
+        };
+        let nan = bad.check(3, 2).unwrap_err();
+        assert!(nan.contains("z_upper[1]"), "{nan}");
     }
 }

@@ -150,11 +150,11 @@ impl Pattern {
             let xj = x[j];
             let (mut acc, mut abs_acc) = (0.0, 0.0);
             for (&i, &v) in self.rows[above.clone()].iter().zip(&values[above]) {
-                let xi = x[i];
+                let (xi, a) = (x[i], v.abs());
                 acc += v * xi;
                 r[i] -= v * xj;
-                abs_acc += v.abs() * xi.abs();
-                scale[i] += v.abs() * xj.abs();
+                abs_acc += a * xi.abs();
+                scale[i] += a * xj.abs();
             }
             let d = values[diagonal];
             acc += d * xj;

@@ -303,16 +303,7 @@ pub(crate) fn solve(
     let mut eval = Evaluator::new(nlp, &data.jacobian);
     let nnz_h = data.hessian.len();
     // Starting multipliers of the wrong lengths or not finite are ignored.
-    let warm = warm.filter(|w| {
-        w.lambda.len() == m
-            && w.z_lower.len() == n
-            && w.z_upper.len() == n
-            && w.lambda
-                .iter()
-                .chain(&w.z_lower)
-                .chain(&w.z_upper)
-                .all(|v| v.is_finite())
-    });
+    let warm = warm.filter(|w| w.check(n, m).is_ok());
 
     // Start inside the bounds (Ipopt's bound_push and bound_frac, 1e-2),
     // or, with starting multipliers (a start near a solution), only within
