@@ -66,6 +66,13 @@ const FINDINGS: &[(&str, &str, &str, Finding, &str)] = &[
         "SLSQP stops feasible 29% above Ipopt's objective (2.223e7 vs 1.720e7 at N_t = 16); before the closed-form dynamics it stopped infeasible (violation 5.5e-5)",
     ),
     (
+        "arm_sagittal",
+        "ct",
+        "sqp",
+        Finding::OtherObjective,
+        "the other of the two local optima (0.18122 vs Ipopt's 0.18010): the first step QPs are inconsistent, and a restoration QP that ends at its 50-iteration limit decides the basin; since the KKT solves are refined by GMRES the thesis grid (N_t = 32) reaches Ipopt's optimum instead",
+    ),
+    (
         "weightlifting",
         "cc",
         "sqp",

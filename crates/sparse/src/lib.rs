@@ -42,11 +42,13 @@
 
 mod ldl;
 mod pattern;
+mod refinement;
 #[cfg(feature = "suitesparse")]
 mod suitesparse;
 
 pub use ldl::NativeLdl;
 pub use pattern::Pattern;
+pub use refinement::{refine, Refinement};
 #[cfg(feature = "suitesparse")]
 pub use suitesparse::SuiteSparseLdl;
 
@@ -147,112 +149,4 @@ impl Kind {
             )),
         }
     }
-}
-
-/// Solves `K x = b` by the factorisation plus iterative refinement against
-/// the exact matrix `K` (values in pattern order, `exact`), which recovers
-/// the accuracy lost to regularisation. `x` receives the solution; returns
-/// the final residual's max norm. Allocates its scratch vectors; a caller
-/// that solves many times keeps a [`Refinement`] instead.
-pub fn refine(
-    pattern: &Pattern,
-    exact: &[f64],
-    factor: &dyn Factor,
-    b: &[f64],
-    x: &mut [f64],
-    max_steps: usize,
-) -> f64 {
-    Refinement::default().refine(pattern, exact, factor, b, x, max_steps)
-}
-
-/// The scratch vectors of [`refine`], kept between solves so that the
-/// refinement allocates nothing once they have grown to the system's size.
-#[derive(Debug, Clone, Default)]
-pub struct Refinement {
-    r: Vec<f64>,
-    trial: Vec<f64>,
-    r2: Vec<f64>,
-    scale: Vec<f64>,
-    error: f64,
-}
-
-impl Refinement {
-    /// [`refine`] with these scratch vectors. Refinement goes on while the
-    /// componentwise backward error `max_i |r_i| / (|K| |x| + |b|)_i`
-    /// falls (Arioli, Demmel and Duff's measure), not the residual's max
-    /// norm: in an interior-point KKT system the rows of variables pinned
-    /// to their bounds carry terms of 1e12 whose round-off dominates the
-    /// max norm, and refinement stopped there left the constraint rows'
-    /// residuals in every step (the consistent gait's QPs at N_t = 128
-    /// then removed a quarter of their primal residual in ten full steps).
-    pub fn refine(
-        &mut self,
-        pattern: &Pattern,
-        exact: &[f64],
-        factor: &dyn Factor,
-        b: &[f64],
-        x: &mut [f64],
-        max_steps: usize,
-    ) -> f64 {
-        let n = b.len();
-        for v in [&mut self.r, &mut self.trial, &mut self.r2, &mut self.scale] {
-            v.resize(n, 0.0);
-        }
-        x.copy_from_slice(b);
-        factor.solve(x);
-        let (mut norm, mut error) = residual(pattern, exact, x, b, &mut self.r, &mut self.scale);
-        for _ in 0..max_steps {
-            if error <= 4.0 * f64::EPSILON {
-                break;
-            }
-            factor.solve(&mut self.r);
-            for ((t, a), d) in self.trial.iter_mut().zip(x.iter()).zip(&self.r) {
-                *t = a + d;
-            }
-            let (norm2, error2) = residual(
-                pattern,
-                exact,
-                &self.trial,
-                b,
-                &mut self.r2,
-                &mut self.scale,
-            );
-            if error2 >= error {
-                break;
-            }
-            x.copy_from_slice(&self.trial);
-            std::mem::swap(&mut self.r, &mut self.r2);
-            norm = norm2;
-            error = error2;
-        }
-        self.error = error;
-        norm
-    }
-
-    /// The componentwise backward error of the last refined solution.
-    pub fn backward_error(&self) -> f64 {
-        self.error
-    }
-}
-
-/// `r = b − K x` in one pass over the matrix with the row scales
-/// `|K| |x| + |b|`; returns `‖r‖∞` and the componentwise backward error
-/// `max_i |r_i| / (|K| |x| + |b|)_i` over the rows with a nonzero scale (a
-/// row whose scale is zero has `b_i = 0` and only zero terms, so its
-/// residual is zero too).
-fn residual(
-    pattern: &Pattern,
-    values: &[f64],
-    x: &[f64],
-    b: &[f64],
-    r: &mut [f64],
-    scale: &mut [f64],
-) -> (f64, f64) {
-    pattern.residual_and_scale(values, x, b, r, scale);
-    r.iter()
-        .zip(scale.iter())
-        .fold((0.0f64, 0.0f64), |(norm, error), (r, s)| {
-            let e = if *s > 0.0 { r.abs() / s } else { 0.0 };
-            (norm.max(r.abs()), error.max(e))
-        })
 }

@@ -181,3 +181,95 @@ fn refinement_meets_the_constraint_rows_beside_huge_pinned_terms() {
         );
     }
 }
+
+#[test]
+fn refinement_recovers_nearly_dependent_rows_that_the_regularisation_hides() {
+    // [I  Aᵀ; A  0] with A's two rows dependent but for 4.5e-5 (the Schur
+    // complement A Aᵀ has an eigenvalue s of about 1e-9), factorised with
+    // a dual regularisation δ = 1e-8. Along that near-null direction
+    // stationary refinement removes a fraction s / (s + δ) ≈ 0.09 of the
+    // residual per step, so ten steps leave most of it; GMRES removes it in
+    // one step. The right-hand side is consistent: K x* for a known x*.
+    let t = [
+        (0, 0),
+        (1, 1),
+        (2, 0),
+        (2, 1),
+        (3, 0),
+        (3, 1),
+        (2, 2),
+        (3, 3),
+    ];
+    let pattern = Pattern::new(4, &t).unwrap();
+    let exact = pattern.assemble(&[1.0, 1.0, 1.0, 1.0, 1.0, 1.0 + 4.5e-5, 0.0, 0.0]);
+    let regularised = pattern.assemble(&[1.0, 1.0, 1.0, 1.0, 1.0, 1.0 + 4.5e-5, -1e-8, -1e-8]);
+    let x_star = [0.3, -0.2, 0.7, 0.4];
+    let mut b = vec![0.0; 4];
+    pattern.mul_sub(&exact, &x_star, &mut b);
+    b.iter_mut().for_each(|v| *v = -*v);
+    for kind in Kind::available() {
+        let mut f = kind.factor(&pattern).unwrap();
+        f.factor(&regularised).unwrap();
+        let mut refinement = sparse::Refinement::default();
+        let mut x = [0.0; 4];
+        refinement.refine(&pattern, &exact, f.as_ref(), &b, &mut x, 10);
+        // Ten steps of stationary refinement, for comparison.
+        let mut stationary = b.clone();
+        f.solve(&mut stationary);
+        for _ in 0..10 {
+            let mut r = b.clone();
+            pattern.mul_sub(&exact, &stationary, &mut r);
+            f.solve(&mut r);
+            stationary.iter_mut().zip(&r).for_each(|(x, d)| *x += d);
+        }
+        let mut r = b.clone();
+        pattern.mul_sub(&exact, &stationary, &mut r);
+        let before = r.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        assert!(
+            before > 1e-12,
+            "{kind:?}: stationary refinement suffices here ({before:e})"
+        );
+        let error = refinement.backward_error();
+        assert!(
+            error < 1e-13,
+            "{kind:?}: backward error {error:e}, x = {x:?}"
+        );
+        let mut r = b.clone();
+        pattern.mul_sub(&exact, &x, &mut r);
+        let after = r.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        assert!(
+            after < 1e-13,
+            "{kind:?}: residual {after:e} (stationary {before:e})"
+        );
+    }
+}
+
+#[test]
+fn refinement_stops_at_its_target() {
+    // The system above refined to 1e-6 only: the first solve's backward
+    // error is above it, so at least one step is taken, and the result
+    // meets the target without being required to meet 4ε.
+    let t = [
+        (0, 0),
+        (1, 1),
+        (2, 0),
+        (2, 1),
+        (3, 0),
+        (3, 1),
+        (2, 2),
+        (3, 3),
+    ];
+    let pattern = Pattern::new(4, &t).unwrap();
+    let exact = pattern.assemble(&[1.0, 1.0, 1.0, 1.0, 1.0, 1.0 + 1e-6, 0.0, 0.0]);
+    let regularised = pattern.assemble(&[1.0, 1.0, 1.0, 1.0, 1.0, 1.0 + 1e-6, -1e-8, -1e-8]);
+    let b = [1.0, -1.0, 0.5, 0.5 + 1e-7];
+    for kind in Kind::available() {
+        let mut f = kind.factor(&pattern).unwrap();
+        f.factor(&regularised).unwrap();
+        let mut refinement = sparse::Refinement::new(1e-6);
+        let mut x = [0.0; 4];
+        refinement.refine(&pattern, &exact, f.as_ref(), &b, &mut x, 10);
+        let error = refinement.backward_error();
+        assert!(error <= 1e-6, "{kind:?}: backward error {error:e}");
+    }
+}

@@ -22,6 +22,16 @@ pub(crate) const DELTA_DUAL: f64 = 1e-10;
 /// The largest it is raised to (see [`Kkt::dual_reg`]).
 pub(crate) const DELTA_DUAL_MAX: f64 = 1e-6;
 
+/// The backward error the interior-point QP's directions are refined to
+/// ([`Kkt::solve_direction`]; at most [`REFINEMENT_STEPS`] GMRES steps, see
+/// [`sparse::Refinement`]). Measured on the 22 thesis cases and the
+/// consistent gait at N_t = 64 and 256 (`bench --backend sqp`, `--grid
+/// 64,256`) against 1e-12 and 1e-9 and against stationary refinement
+/// first; see vendor-notes.md.
+pub(crate) const DIRECTION_REFINED_TO: f64 = 1e-10;
+/// The most refinement steps of one KKT solve.
+pub(crate) const REFINEMENT_STEPS: usize = 10;
+
 /// An upper triangle in compressed columns: column starts, rows, values.
 pub(crate) type UpperCsc = (Vec<usize>, Vec<usize>, Vec<f64>);
 
@@ -310,12 +320,29 @@ impl Kkt {
     }
 
     /// Solves with the last factorisation, refined against the matrix without
-    /// static regularisation. Returns the solution's componentwise backward
-    /// error (see [`sparse::Refinement`]).
+    /// static regularisation as far as the arithmetic allows. Returns the
+    /// solution's componentwise backward error (see [`sparse::Refinement`]).
     pub fn solve(&mut self, rhs: &[f64], x: &mut [f64]) -> f64 {
+        self.solve_to(rhs, x, 4.0 * f64::EPSILON)
+    }
+
+    /// [`Kkt::solve`] to a backward error of [`DIRECTION_REFINED_TO`]: for
+    /// the interior-point QP's steps, which need no more.
+    pub fn solve_direction(&mut self, rhs: &[f64], x: &mut [f64]) -> f64 {
+        self.solve_to(rhs, x, DIRECTION_REFINED_TO)
+    }
+
+    fn solve_to(&mut self, rhs: &[f64], x: &mut [f64], target: f64) -> f64 {
         let start = Instant::now();
-        self.refinement
-            .refine(&self.pattern, &self.exact, self.factor.as_ref(), rhs, x, 10);
+        self.refinement.set_target(target);
+        self.refinement.refine(
+            &self.pattern,
+            &self.exact,
+            self.factor.as_ref(),
+            rhs,
+            x,
+            REFINEMENT_STEPS,
+        );
         self.time += start.elapsed();
         self.refinement.backward_error()
     }

@@ -218,7 +218,7 @@ pub(crate) fn solve(kkt: &mut Kkt, qp: &QpProblem, tol: f64, max_iter: usize) ->
                 rhs0[n + a.row] -= a.coef * rho_a / (ones[n + k] + DELTA_PRIMAL);
             }
             let mut sol0 = vec![0.0; n + m];
-            kkt.solve(&rhs0, &mut sol0);
+            kkt.solve_direction(&rhs0, &mut sol0);
             if sol0.iter().all(|v| v.is_finite()) {
                 lambda.copy_from_slice(&sol0[n..]);
                 for j in 0..n {
@@ -488,7 +488,7 @@ pub(crate) fn solve(kkt: &mut Kkt, qp: &QpProblem, tol: f64, max_iter: usize) ->
             // N_t = 2048 in 19 SQP iterations and 17.0 s instead of 10 and
             // 4.9 s; the 22 thesis cases keep their statuses and optima.)
             if corrector {
-                kkt.solve(&rhs, &mut sol);
+                kkt.solve_direction(&rhs, &mut sol);
             } else {
                 kkt.solve_unrefined(&rhs, &mut sol);
             }
