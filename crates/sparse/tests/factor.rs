@@ -182,14 +182,9 @@ fn refinement_meets_the_constraint_rows_beside_huge_pinned_terms() {
     }
 }
 
-#[test]
-fn refinement_recovers_nearly_dependent_rows_that_the_regularisation_hides() {
-    // [I  Aᵀ; A  0] with A's two rows dependent but for 4.5e-5 (the Schur
-    // complement A Aᵀ has an eigenvalue s of about 1e-9), factorised with
-    // a dual regularisation δ = 1e-8. Along that near-null direction
-    // stationary refinement removes a fraction s / (s + δ) ≈ 0.09 of the
-    // residual per step, so ten steps leave most of it; GMRES removes it in
-    // one step. The right-hand side is consistent: K x* for a known x*.
+/// `[I  Aᵀ; A  0]` with `A = [1 1; 1 1 + ε]`, exact and with a dual
+/// regularisation of 1e-8.
+fn dependent_rows(eps: f64) -> (Pattern, Vec<f64>, Vec<f64>) {
     let t = [
         (0, 0),
         (1, 1),
@@ -201,8 +196,26 @@ fn refinement_recovers_nearly_dependent_rows_that_the_regularisation_hides() {
         (3, 3),
     ];
     let pattern = Pattern::new(4, &t).unwrap();
-    let exact = pattern.assemble(&[1.0, 1.0, 1.0, 1.0, 1.0, 1.0 + 4.5e-5, 0.0, 0.0]);
-    let regularised = pattern.assemble(&[1.0, 1.0, 1.0, 1.0, 1.0, 1.0 + 4.5e-5, -1e-8, -1e-8]);
+    let exact = pattern.assemble(&[1.0, 1.0, 1.0, 1.0, 1.0, 1.0 + eps, 0.0, 0.0]);
+    let regularised = pattern.assemble(&[1.0, 1.0, 1.0, 1.0, 1.0, 1.0 + eps, -1e-8, -1e-8]);
+    (pattern, exact, regularised)
+}
+
+fn max_residual(pattern: &Pattern, values: &[f64], x: &[f64], b: &[f64]) -> f64 {
+    let mut r = b.to_vec();
+    pattern.mul_sub(values, x, &mut r);
+    r.iter().fold(0.0f64, |a, v| a.max(v.abs()))
+}
+
+#[test]
+fn refinement_recovers_nearly_dependent_rows_that_the_regularisation_hides() {
+    // A's rows dependent but for 4.5e-5: the Schur complement A Aᵀ has an
+    // eigenvalue s of about 1e-9, under the regularisation δ = 1e-8. Along
+    // that near-null direction stationary refinement removes a fraction
+    // s / (s + δ) ≈ 0.09 of the residual per step, so ten steps leave most
+    // of it; GMRES removes it in one step. The right-hand side is
+    // consistent: K x* for a known x*.
+    let (pattern, exact, regularised) = dependent_rows(4.5e-5);
     let x_star = [0.3, -0.2, 0.7, 0.4];
     let mut b = vec![0.0; 4];
     pattern.mul_sub(&exact, &x_star, &mut b);
@@ -222,9 +235,7 @@ fn refinement_recovers_nearly_dependent_rows_that_the_regularisation_hides() {
             f.solve(&mut r);
             stationary.iter_mut().zip(&r).for_each(|(x, d)| *x += d);
         }
-        let mut r = b.clone();
-        pattern.mul_sub(&exact, &stationary, &mut r);
-        let before = r.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        let before = max_residual(&pattern, &exact, &stationary, &b);
         assert!(
             before > 1e-12,
             "{kind:?}: stationary refinement suffices here ({before:e})"
@@ -234,9 +245,7 @@ fn refinement_recovers_nearly_dependent_rows_that_the_regularisation_hides() {
             error < 1e-13,
             "{kind:?}: backward error {error:e}, x = {x:?}"
         );
-        let mut r = b.clone();
-        pattern.mul_sub(&exact, &x, &mut r);
-        let after = r.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        let after = max_residual(&pattern, &exact, &x, &b);
         assert!(
             after < 1e-13,
             "{kind:?}: residual {after:e} (stationary {before:e})"
@@ -246,30 +255,24 @@ fn refinement_recovers_nearly_dependent_rows_that_the_regularisation_hides() {
 
 #[test]
 fn refinement_stops_at_its_target() {
-    // The system above refined to 1e-6 only: the first solve's backward
-    // error is above it, so at least one step is taken, and the result
-    // meets the target without being required to meet 4ε.
-    let t = [
-        (0, 0),
-        (1, 1),
-        (2, 0),
-        (2, 1),
-        (3, 0),
-        (3, 1),
-        (2, 2),
-        (3, 3),
-    ];
-    let pattern = Pattern::new(4, &t).unwrap();
-    let exact = pattern.assemble(&[1.0, 1.0, 1.0, 1.0, 1.0, 1.0 + 1e-6, 0.0, 0.0]);
-    let regularised = pattern.assemble(&[1.0, 1.0, 1.0, 1.0, 1.0, 1.0 + 1e-6, -1e-8, -1e-8]);
+    // Rows dependent but for 1e-6: the unrefined solution's backward error
+    // is above 1e-9, refinement to 1e-9 meets that target, and without
+    // steps nothing is refined.
+    let (pattern, exact, regularised) = dependent_rows(1e-6);
     let b = [1.0, -1.0, 0.5, 0.5 + 1e-7];
     for kind in Kind::available() {
         let mut f = kind.factor(&pattern).unwrap();
         f.factor(&regularised).unwrap();
-        let mut refinement = sparse::Refinement::new(1e-6);
+        let mut refinement = sparse::Refinement::new(1e-9);
         let mut x = [0.0; 4];
+        refinement.refine(&pattern, &exact, f.as_ref(), &b, &mut x, 0);
+        let unrefined = refinement.backward_error();
+        assert!(
+            unrefined > 1e-9,
+            "{kind:?}: the unrefined solution meets the target ({unrefined:e})"
+        );
         refinement.refine(&pattern, &exact, f.as_ref(), &b, &mut x, 10);
         let error = refinement.backward_error();
-        assert!(error <= 1e-6, "{kind:?}: backward error {error:e}");
+        assert!(error <= 1e-9, "{kind:?}: backward error {error:e}");
     }
 }
