@@ -77,7 +77,7 @@ const FINDINGS: &[(&str, &str, &str, Finding, &str)] = &[
         "cc",
         "sqp",
         Finding::OtherObjective,
-        "another local optimum, 74% below Ipopt's (0.654 vs 2.51), after 322 iterations; a step QP failed at a feasible point and was solved again with the dual regularisation raised to 1e-8 (before that retry the solve failed there)",
+        "another local optimum, 17% below Ipopt's (2.095 vs 2.512), after 167 iterations (before the GMRES refinement: 0.654 after 322)",
     ),
 ];
 
