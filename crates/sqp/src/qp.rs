@@ -484,9 +484,12 @@ pub(crate) fn solve(kkt: &mut Kkt, qp: &QpProblem, tol: f64, max_iter: usize) ->
             }
             // The predictor only sets the centring and the second-order
             // term, so it is solved unrefined; the corrector, the step
-            // taken, is refined. (Refining both: the sagittal arm's α_cc at
-            // N_t = 2048 in 19 SQP iterations and 17.0 s instead of 10 and
-            // 4.9 s; the 22 thesis cases keep their statuses and optima.)
+            // taken, is refined. (Refining both, when refinement was
+            // stationary: the sagittal arm's α_cc at N_t = 2048 in 19 SQP
+            // iterations and 17.0 s instead of 10 and 4.9 s; the 22 thesis
+            // cases kept their statuses and optima. With GMRES: 2048 in 9
+            // iterations and 5.55 s against 3.9 s, the consistent gait at
+            // 512 in 19 and 18.1 s against 11.4 s.)
             if corrector {
                 kkt.solve_direction(&rhs, &mut sol);
             } else {
