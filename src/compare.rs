@@ -387,6 +387,7 @@ mod tests {
             wall_s: 0.5,
             callback_s: 0.1,
             linear_s: None,
+            factor_s: None,
             factorizations: None,
             qp_iterations: None,
             build_s: 0.0,

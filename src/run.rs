@@ -114,6 +114,11 @@ pub struct Run {
     /// solves, where the backend measures it (the SQP).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub linear_s: Option<f64>,
+    /// The part of `linear_s` in numeric factorisations (s), where the
+    /// backend measures it (the SQP); the rest is triangular solves and
+    /// their refinement.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub factor_s: Option<f64>,
     /// Numeric factorisations, all solves, where the backend counts them
     /// (the SQP).
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -308,7 +313,7 @@ pub fn solve_case_from(case: &Case, start: Option<&Solved>) -> Result<Solved, Er
     let mut best: Option<Solution> = None;
     let mut first: Option<Solution> = None;
     let (mut wall, mut callbacks) = (0.0, 0.0);
-    let mut linear: Option<f64> = None;
+    let (mut linear, mut factor): (Option<f64>, Option<f64>) = (None, None);
     let (mut factorizations, mut qp_iterations): (Option<usize>, Option<usize>) = (None, None);
     let mut optima: Vec<f64> = Vec::new();
     let solving = Instant::now();
@@ -353,10 +358,13 @@ pub fn solve_case_from(case: &Case, start: Option<&Solved>) -> Result<Solved, Er
                     again.iterations += tried.iterations;
                     again.wall_time += tried.wall_time;
                     again.callback_time += tried.callback_time;
-                    if let (Some(a), Some(t)) =
-                        (&mut again.linear_solver_time, tried.linear_solver_time)
-                    {
-                        *a += t;
+                    for (a, t) in [
+                        (&mut again.linear_solver_time, tried.linear_solver_time),
+                        (&mut again.factorization_time, tried.factorization_time),
+                    ] {
+                        if let (Some(a), Some(t)) = (a, t) {
+                            *a += t;
+                        }
                     }
                     for (a, t) in [
                         (&mut again.factorizations, tried.factorizations),
@@ -375,6 +383,9 @@ pub fn solve_case_from(case: &Case, start: Option<&Solved>) -> Result<Solved, Er
         callbacks += s.callback_time;
         if let Some(t) = s.linear_solver_time {
             *linear.get_or_insert(0.0) += t;
+        }
+        if let Some(t) = s.factorization_time {
+            *factor.get_or_insert(0.0) += t;
         }
         if let Some(f) = s.factorizations {
             *factorizations.get_or_insert(0) += f;
@@ -432,6 +443,7 @@ pub fn solve_case_from(case: &Case, start: Option<&Solved>) -> Result<Solved, Er
         wall_s: wall,
         callback_s: callbacks,
         linear_s: linear,
+        factor_s: factor,
         factorizations,
         qp_iterations,
         build_s,

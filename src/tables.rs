@@ -8,7 +8,7 @@ use std::fmt::Write;
 /// The header of [`solve_line`].
 pub fn solve_header() -> String {
     format!(
-        "{:<20} {:<13} {:<4} {:<7} {:<16} {:>5} {:>9} {:>9} {:>9} {:>13} {:>9} {:>6} {:>6}",
+        "{:<20} {:<13} {:<4} {:<7} {:<16} {:>5} {:>9} {:>9} {:>9} {:>9} {:>13} {:>9} {:>6} {:>6}",
         "model",
         "variant",
         "crit",
@@ -18,6 +18,7 @@ pub fn solve_header() -> String {
         "wall_s",
         "callb_s",
         "linsol_s",
+        "factor_s",
         "objective",
         "max_viol",
         "n_var",
@@ -28,7 +29,7 @@ pub fn solve_header() -> String {
 /// One line per solve.
 pub fn solve_line(r: &Run) -> String {
     format!(
-        "{:<20} {:<13} {:<4} {:<7} {:<16} {:>5} {:>9.4} {:>9.4} {:>9} {:>13.6e} {:>9.2e} {:>6} {:>6}",
+        "{:<20} {:<13} {:<4} {:<7} {:<16} {:>5} {:>9.4} {:>9.4} {:>9} {:>9} {:>13.6e} {:>9.2e} {:>6} {:>6}",
         r.model,
         r.variant.as_deref().unwrap_or("-"),
         r.criterion,
@@ -38,6 +39,7 @@ pub fn solve_line(r: &Run) -> String {
         r.wall_s,
         r.callback_s,
         r.linear_s.map_or("-".to_string(), |t| format!("{t:.4}")),
+        r.factor_s.map_or("-".to_string(), |t| format!("{t:.4}")),
         r.objective,
         r.max_violation,
         r.n_vars,

@@ -131,6 +131,9 @@ struct Scaling {
     nt: Vec<usize>,
     seconds_per_iteration: Vec<f64>,
     linear_solver_share: Vec<Option<f64>>,
+    /// Share of the wall time in numeric factorisations at each grid (a
+    /// part of `linear_solver_share`; the SQP).
+    factorization_share: Vec<Option<f64>>,
     exponent: f64,
     /// Iterations at each grid.
     iterations: Vec<usize>,
@@ -202,6 +205,10 @@ fn scaling(runs: &[Run]) -> Vec<Scaling> {
                 .iter()
                 .map(|r| r.linear_s.map(|t| t / r.wall_s))
                 .collect(),
+            factorization_share: rs
+                .iter()
+                .map(|r| r.factor_s.map(|t| t / r.wall_s))
+                .collect(),
             exponent: log_slope(&time_points),
             iterations: rs.iter().map(|r| r.iterations).collect(),
             callback_share: rs.iter().map(|r| r.callback_s / r.wall_s).collect(),
@@ -233,7 +240,7 @@ fn print_scaling(runs: &[Run], scaling: &[Scaling]) {
             }
         );
         println!(
-            "  {:>6} {:>8} {:>8} {:>9} {:>9} {:>5} {:>9} {:>10} {:>7} {:>7} {:>8} {:>14}",
+            "  {:>6} {:>8} {:>8} {:>9} {:>9} {:>5} {:>9} {:>10} {:>7} {:>7} {:>7} {:>8} {:>14}",
             "N_t",
             "n_var",
             "n_con",
@@ -244,6 +251,7 @@ fn print_scaling(runs: &[Run], scaling: &[Scaling]) {
             "s/iter",
             "callb%",
             "linsol%",
+            "factor%",
             "mem_MiB",
             "objective"
         );
@@ -259,7 +267,7 @@ fn print_scaling(runs: &[Run], scaling: &[Scaling]) {
                 continue;
             };
             println!(
-                "  {:>6} {:>8} {:>8} {:>9} {:>9} {:>5} {:>9.3} {:>10.3e} {:>7.1} {:>7} {:>8} {:>14.8e}",
+                "  {:>6} {:>8} {:>8} {:>9} {:>9} {:>5} {:>9.3} {:>10.3e} {:>7.1} {:>7} {:>7} {:>8} {:>14.8e}",
                 nt,
                 r.n_vars,
                 r.n_constraints,
@@ -270,6 +278,7 @@ fn print_scaling(runs: &[Run], scaling: &[Scaling]) {
                 sc.seconds_per_iteration[i],
                 100.0 * sc.callback_share[i],
                 sc.linear_solver_share[i].map_or("-".into(), |l| format!("{:.1}", 100.0 * l)),
+                sc.factorization_share[i].map_or("-".into(), |l| format!("{:.1}", 100.0 * l)),
                 sc.solve_rss_mib[i].map_or("-".into(), |m| format!("{m:.1}")),
                 r.objective
             );

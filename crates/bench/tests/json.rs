@@ -126,10 +126,14 @@ fn sqp_runs_count_their_factorisations_and_qp_iterations() {
         sqp["qp_iterations"].as_u64().unwrap() >= iterations,
         "{sqp}"
     );
-    assert!(sqp["linear_s"].as_f64().unwrap() > 0.0, "{sqp}");
+    let linear = sqp["linear_s"].as_f64().unwrap();
+    assert!(linear > 0.0, "{sqp}");
+    // The factorisations are a part of the linear algebra's time.
+    let factor = sqp["factor_s"].as_f64().unwrap();
+    assert!(factor > 0.0 && factor <= linear, "{sqp}");
     // Ipopt reports none of them: the fields are absent, not zero.
     let ipopt = run("ipopt");
-    for key in ["factorizations", "qp_iterations", "linear_s"] {
+    for key in ["factorizations", "qp_iterations", "linear_s", "factor_s"] {
         assert!(ipopt.get(key).is_none(), "ipopt has {key}");
     }
 }

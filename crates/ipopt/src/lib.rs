@@ -200,6 +200,7 @@ impl Ipopt {
             wall_time: out.wall_time,
             callback_time: out.callback_time,
             linear_solver_time: None,
+            factorization_time: None,
             factorizations: None,
             qp_iterations: None,
         })

@@ -300,6 +300,7 @@ impl Solver for Slsqp {
             wall_time: out.wall_time,
             callback_time: out.callback_time,
             linear_solver_time: None,
+            factorization_time: None,
             factorizations: None,
             qp_iterations: None,
         })

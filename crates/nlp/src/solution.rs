@@ -95,6 +95,9 @@ pub struct Solution {
     /// triangular solves, where the backend measures them (the SQP does;
     /// Ipopt's C interface and NLopt do not report it).
     pub linear_solver_time: Option<f64>,
+    /// The part of `linear_solver_time` in numeric factorisations (the
+    /// rest is triangular solves and their refinement).
+    pub factorization_time: Option<f64>,
     /// Numeric factorisations, where the backend counts them (the SQP).
     pub factorizations: Option<usize>,
     /// Iterations of the QP subproblems summed over the solve, where the

@@ -57,6 +57,8 @@ pub(crate) struct Kkt {
     factor: Box<dyn Factor>,
     /// Time spent in numeric factorisations and solves.
     pub time: Duration,
+    /// The part of `time` in numeric factorisations.
+    pub factor_time: Duration,
     /// Scratch vectors of the refinement, kept between solves.
     refinement: sparse::Refinement,
     pub factorizations: usize,
@@ -162,6 +164,7 @@ impl Kkt {
             pattern,
             factor,
             time: Duration::ZERO,
+            factor_time: Duration::ZERO,
             refinement: sparse::Refinement::default(),
             dual_reg: DELTA_DUAL,
             factorizations: 0,
@@ -256,7 +259,9 @@ impl Kkt {
         }
         let start = Instant::now();
         let result = self.factor.factor(&self.work);
-        self.time += start.elapsed();
+        let spent = start.elapsed();
+        self.time += spent;
+        self.factor_time += spent;
         self.factorizations += 1;
         result
     }

@@ -81,6 +81,8 @@ pub struct Detailed {
     pub solution: Solution,
     /// Seconds in numeric factorisations and triangular solves.
     pub linear_time: f64,
+    /// The part of `linear_time` in numeric factorisations.
+    pub factor_time: f64,
     /// Interior-point iterations summed over all QPs.
     pub qp_iterations: usize,
     /// Numeric factorisations.
@@ -229,12 +231,14 @@ impl Sqp {
             wall_time: start.elapsed().as_secs_f64(),
             callback_time: out.callback_time.as_secs_f64(),
             linear_solver_time: Some(out.linear_time.as_secs_f64()),
+            factorization_time: Some(out.factor_time.as_secs_f64()),
             factorizations: Some(out.factorizations),
             qp_iterations: Some(out.qp_iterations),
         };
         Ok(Detailed {
             solution,
             linear_time: out.linear_time.as_secs_f64(),
+            factor_time: out.factor_time.as_secs_f64(),
             qp_iterations: out.qp_iterations,
             factorizations: out.factorizations,
             linear_solver: match settings.linear_solver {

@@ -236,6 +236,8 @@ pub(crate) struct Outcome {
     pub iterations: usize,
     pub callback_time: Duration,
     pub linear_time: Duration,
+    /// The part of `linear_time` in numeric factorisations.
+    pub factor_time: Duration,
     pub qp_iterations: usize,
     pub factorizations: usize,
 }
@@ -343,6 +345,7 @@ pub(crate) fn solve(
         iterations: 0,
         callback_time: Duration::ZERO,
         linear_time: Duration::ZERO,
+        factor_time: Duration::ZERO,
         qp_iterations: 0,
         factorizations: 0,
     };
@@ -376,6 +379,7 @@ pub(crate) fn solve(
             outcome.message = message;
             outcome.callback_time = eval.time;
             outcome.linear_time = kkt.time;
+            outcome.factor_time = kkt.factor_time;
             outcome.factorizations = kkt.factorizations;
             return Ok(outcome);
         }};
@@ -492,6 +496,7 @@ pub(crate) fn solve(
         }
         outcome.callback_time = eval.time;
         outcome.linear_time = kkt.time;
+        outcome.factor_time = kkt.factor_time;
         outcome.factorizations = kkt.factorizations;
 
         if settings.print_level > 0 {
