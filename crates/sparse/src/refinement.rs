@@ -13,7 +13,7 @@
 //! removes one such eigenvalue from the residual polynomial. On the
 //! consistent gait's QPs at N_t = 128, stationary refinement ended 557 of
 //! 635 solves above a backward error of 1e-6, and the QPs took 60–77
-//! interior-point iterations, the last 40 removing 17 % of the primal
+//! interior-point iterations, the last 33–42 removing 17 % of the primal
 //! residual each; see vendor-notes.md for the measurements.
 
 use crate::{Factor, Pattern};
@@ -35,7 +35,8 @@ pub fn refine(
 }
 
 /// The refinement's target and its scratch vectors, kept between solves so
-/// that it allocates nothing once they have grown to the system's size.
+/// that once they have grown to the system's size a solve allocates only
+/// GMRES's small Hessenberg matrix (`steps²`).
 #[derive(Debug, Clone)]
 pub struct Refinement {
     target: f64,
