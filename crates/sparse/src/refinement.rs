@@ -10,9 +10,10 @@
 //! of `K` with singular value `s` under a regularisation `δ`: stationary
 //! refinement removes that direction's residual at the rate `δ / (s + δ)`
 //! per step, which is no progress when `s ≤ δ`, while each GMRES step
-//! removes one such eigenvalue from the residual polynomial. On the
-//! consistent gait's QPs at N_t = 128, stationary refinement ended 557 of
-//! 635 solves above a backward error of 1e-6, and the QPs took 60–77
+//! removes one such eigenvalue from the residual polynomial. In the
+//! consistent gait's step QPs at N_t = 128 (its first eight SQP
+//! iterations), stationary refinement ended 557 of 635 solves above a
+//! backward error of 1e-6, and the QPs took 60–77
 //! interior-point iterations, the last 33–42 removing 17 % of the primal
 //! residual each; see vendor-notes.md for the measurements.
 

@@ -81,8 +81,6 @@ pub struct Detailed {
     pub solution: Solution,
     /// Seconds in numeric factorisations and triangular solves.
     pub linear_time: f64,
-    /// The part of `linear_time` in numeric factorisations.
-    pub factor_time: f64,
     /// Interior-point iterations summed over all QPs.
     pub qp_iterations: usize,
     /// Numeric factorisations.
@@ -238,7 +236,6 @@ impl Sqp {
         Ok(Detailed {
             solution,
             linear_time: out.linear_time.as_secs_f64(),
-            factor_time: out.factor_time.as_secs_f64(),
             qp_iterations: out.qp_iterations,
             factorizations: out.factorizations,
             linear_solver: match settings.linear_solver {
