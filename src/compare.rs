@@ -394,6 +394,7 @@ mod tests {
             peak_rss_mib: None,
             solve_rss_mib: None,
             continued_from: None,
+            wall_s_repeats: Vec::new(),
             objective,
             max_violation: violation,
             costs: Costs::from_array([objective, 0.0, 0.0, 0.0, 0.0]),

@@ -140,6 +140,12 @@ pub struct Run {
     /// continuation), absent for a cold start.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub continued_from: Option<usize>,
+    /// The wall time of every repeat of this solve (s; `bench --repeat N`
+    /// with N > 1), in order; the run kept is the fastest, so `wall_s` is
+    /// their least and every other time is that repeat's. Empty when the
+    /// solve ran once.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub wall_s_repeats: Vec<f64>,
     /// Objective (weighted criterion).
     pub objective: f64,
     /// Largest bound or constraint violation.
@@ -452,6 +458,7 @@ pub fn solve_case_from(case: &Case, start: Option<&Solved>) -> Result<Solved, Er
             .zip(resident_before)
             .map(|(p, r)| (p - r).max(0.0)),
         continued_from: start.map(|from| from.problem.grid().nt),
+        wall_s_repeats: Vec::new(),
         objective: solution.objective,
         max_violation: solution.max_violation,
         costs: Costs::from_array(costs),

@@ -5,7 +5,7 @@
 //!
 //! `cargo run --release -p bench -- --backend ipopt|nlopt|sqp|all [--model NAME]...
 //! [--criterion cc|ct|qj|qa|qv|all] [--nt N | --grid 16,32,64] [--nk N] [--json FILE]
-//! [--report FILE.md|DIR] [--agree-tol OBJ[,STATES]] [--continuation] [--peer casadi [--install-peer]]
+//! [--report FILE.md|DIR] [--agree-tol OBJ[,STATES]] [--continuation] [--repeat N] [--peer casadi [--install-peer]]
 //! [--quiet]`
 //!
 //! On a terminal, standard error shows a progress bar over the cases (the
@@ -94,6 +94,12 @@ struct Args {
     /// jit (see peer/casadi_tfe.py).
     #[arg(long, requires = "peer", default_value = "mx", value_parser = ["mx", "thread", "expand", "jit"])]
     peer_form: String,
+    /// Solve every case this many times and keep the fastest (its times,
+    /// all repeats' wall times in `wall_s_repeats`): timings of solves of
+    /// a few milliseconds vary by tens of percent from run to run, and the
+    /// fitted exponents with them.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..))]
+    repeat: u32,
     /// No progress bar on standard error.
     #[arg(long)]
     quiet: bool,
@@ -218,6 +224,46 @@ fn scaling(runs: &[Run]) -> Vec<Scaling> {
         });
     }
     out
+}
+
+/// [`solve_case_from`] `repeat` times, keeping the fastest solve. The
+/// solves are deterministic, so the repeats differ only in their times; a
+/// repeat that ends otherwise (another status or iteration count) is
+/// reported as a warning on the kept run.
+fn solve_repeated(
+    case: &Case,
+    start: Option<&optcon::Solved>,
+    repeat: u32,
+) -> Result<optcon::Solved, optcon::Error> {
+    let mut best = solve_case_from(case, start)?;
+    if repeat == 1 {
+        return Ok(best);
+    }
+    let mut walls = vec![best.run.wall_s];
+    let mut differing = Vec::new();
+    for k in 1..repeat {
+        let again = solve_case_from(case, start)?;
+        walls.push(again.run.wall_s);
+        if again.run.status != best.run.status || again.run.iterations != best.run.iterations {
+            differing.push(format!(
+                "repeat {}: {} in {} iterations",
+                k + 1,
+                again.run.status,
+                again.run.iterations
+            ));
+        }
+        if again.run.wall_s < best.run.wall_s {
+            best = again;
+        }
+    }
+    if !differing.is_empty() {
+        best.run.warnings.push(format!(
+            "the repeats did not all end alike: {}",
+            differing.join("; ")
+        ));
+    }
+    best.run.wall_s_repeats = walls;
+    Ok(best)
 }
 
 /// Per case solved on several grids: one line per grid, then the fitted
@@ -532,7 +578,7 @@ fn run(args: Args) -> Result<()> {
                             grid.nt.map_or(String::new(), |nt| format!(" N_t={nt}"))
                         );
                         bar.show(&label);
-                        let result = solve_case_from(&case, start);
+                        let result = solve_repeated(&case, start, args.repeat);
                         bar.clear();
                         let s = match result {
                             Ok(s) => s,

@@ -136,4 +136,61 @@ fn sqp_runs_count_their_factorisations_and_qp_iterations() {
     for key in ["factorizations", "qp_iterations", "linear_s", "factor_s"] {
         assert!(ipopt.get(key).is_none(), "ipopt has {key}");
     }
+    // Solved once: no repeats recorded.
+    assert!(sqp.get("wall_s_repeats").is_none(), "{sqp}");
+}
+
+#[test]
+fn repeats_keep_the_fastest_solve_and_record_every_wall_time() {
+    let path = std::env::temp_dir().join(format!("bench-repeat-{}.json", std::process::id()));
+    bench(
+        &[
+            "--backend",
+            "sqp",
+            "--model",
+            "arm_horizontal_small",
+            "--criterion",
+            "cc",
+            "--no-variants",
+            "--repeat",
+            "3",
+            "--quiet",
+        ],
+        &path,
+    );
+    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();
+    std::fs::remove_file(&path).ok();
+    let run = &v["runs"][0];
+    let walls: Vec<f64> = run["wall_s_repeats"]
+        .as_array()
+        .unwrap_or_else(|| panic!("no wall_s_repeats: {run}"))
+        .iter()
+        .map(|w| w.as_f64().unwrap())
+        .collect();
+    assert_eq!(walls.len(), 3, "{run}");
+    let least = walls.iter().fold(f64::INFINITY, |a, w| a.min(*w));
+    assert_eq!(run["wall_s"].as_f64().unwrap(), least, "{run}");
+    // The solves are deterministic: the repeats end alike.
+    let warnings = run["warnings"].as_array().unwrap();
+    assert!(
+        !warnings.iter().any(|w| w
+            .as_str()
+            .unwrap()
+            .contains("repeats did not all end alike")),
+        "{run}"
+    );
+}
+
+#[test]
+fn a_repeat_count_of_zero_is_refused() {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_bench"))
+        .args(["--backend", "sqp", "--repeat", "0", "--quiet"])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("--repeat"),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
 }
