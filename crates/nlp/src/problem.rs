@@ -59,6 +59,23 @@ pub trait Nlp {
         lambda: &[f64],
         values: &mut [f64],
     ) -> Result<(), EvalError>;
+    /// A positive semidefinite modification of the Hessian of the
+    /// Lagrangian, in the order of [`Nlp::hessian_structure`], where the
+    /// problem's structure gives one cheaply: a problem whose Hessian is a
+    /// sum of small blocks can replace each block by its positive
+    /// semidefinite part (its negative eigenvalues set to zero), which keeps
+    /// the sum positive semidefinite and equals the exact Hessian wherever
+    /// the blocks are. Returns `Ok(false)`, leaving `values` as they were,
+    /// where the problem has none (the default).
+    fn convex_hessian_values(
+        &self,
+        _x: &[f64],
+        _obj_factor: f64,
+        _lambda: &[f64],
+        _values: &mut [f64],
+    ) -> Result<bool, EvalError> {
+        Ok(false)
+    }
 }
 
 /// The largest violation of the variable bounds and of the constraint rows at

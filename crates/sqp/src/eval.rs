@@ -45,6 +45,9 @@ pub(crate) struct Evaluator<'a> {
     lambda: Vec<f64>,
     /// The message of the first panic caught in a callback.
     pub panicked: Option<String>,
+    /// Ask for the NLP's positive semidefinite Hessian
+    /// ([`Nlp::convex_hessian_values`]) where it has one.
+    pub convex: bool,
 }
 
 /// The message of a caught panic.
@@ -90,6 +93,7 @@ impl<'a> Evaluator<'a> {
             },
             lambda: vec![0.0; nlp.n_constraints()],
             panicked: None,
+            convex: false,
         }
     }
 
@@ -143,7 +147,9 @@ impl<'a> Evaluator<'a> {
         }
     }
 
-    /// The Hessian of the scaled Lagrangian `s_f f + Σ λ̃_i s_i g_i`.
+    /// The Hessian of the scaled Lagrangian `s_f f + Σ λ̃_i s_i g_i` (its
+    /// positive semidefinite modification where [`Evaluator::convex`] and
+    /// the NLP has one).
     pub fn hessian(
         &mut self,
         x: &[f64],
@@ -160,9 +166,13 @@ impl<'a> Evaluator<'a> {
         }
         let sigma = self.scaling.objective;
         let lambda = std::mem::take(&mut self.lambda);
+        let convex = self.convex;
         let out = self.timed(|nlp, panicked| {
             guarded("Hessian", panicked, || {
-                nlp.hessian_values(x, sigma, &lambda, out)
+                if !(convex && nlp.convex_hessian_values(x, sigma, &lambda, out)?) {
+                    nlp.hessian_values(x, sigma, &lambda, out)?;
+                }
+                Ok(())
             })?;
             finite("Hessian", out)
         });

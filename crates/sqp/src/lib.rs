@@ -92,7 +92,8 @@ pub struct Detailed {
 /// The common options mapped onto [`Settings`], then the native ones
 /// (`tol`, `acceptable_tol`, `constr_viol_tol`, `max_iter`, `qp_max_iter`,
 /// `print_level`, `linear_solver` = `native` | `suitesparse`, `qp_solver` =
-/// `ipm` | `clarabel`, `restoration_proximal`, `elastic` = `yes` | `no`, `active_set` = `yes` | `no`) on top.
+/// `ipm` | `clarabel`, `restoration_proximal`, `elastic` = `yes` | `no`, `active_set` = `yes` | `no`,
+/// `convex_hessian` = `yes` | `no`) on top.
 pub fn native_options(options: &Options) -> Result<Settings, OptionsError> {
     options.validate()?;
     if options.hessian == HessianMode::LimitedMemory {
@@ -142,6 +143,7 @@ pub fn native_options(options: &Options) -> Result<Settings, OptionsError> {
             "restoration_proximal" => s.restoration_proximal = Some(number(value)?),
             "elastic" => s.elastic = yes_no(value)?,
             "active_set" => s.active_set = yes_no(value)?,
+            "convex_hessian" => s.convex_hessian = yes_no(value)?,
             "qp_solver" => {
                 s.qp_solver = match value {
                     NativeValue::Str(t) if t == "ipm" => QpSolver::Ipm,
@@ -162,7 +164,7 @@ pub fn native_options(options: &Options) -> Result<Settings, OptionsError> {
             }
             _ => {
                 return Err(bad(
-                    "unknown sqp option (known: tol, acceptable_tol, constr_viol_tol, max_iter, qp_max_iter, print_level, linear_solver, qp_solver, restoration_proximal, elastic, active_set)",
+                    "unknown sqp option (known: tol, acceptable_tol, constr_viol_tol, max_iter, qp_max_iter, print_level, linear_solver, qp_solver, restoration_proximal, elastic, active_set, convex_hessian)",
                 ))
             }
         }

@@ -64,6 +64,11 @@ pub struct Settings {
     /// local optimum, 13.8 instead of 1.31 (Ipopt: 2196). On the
     /// consistent gait it never settles: its faces are singular.
     pub active_set: bool,
+    /// The QPs take the NLP's positive semidefinite modification of the
+    /// Hessian ([`nlp::Nlp::convex_hessian_values`]: the transcription
+    /// replaces every interval's block by its positive semidefinite part)
+    /// where it has one, instead of the exact Hessian.
+    pub convex_hessian: bool,
 }
 
 /// The iteration limit of the step QPs at infeasible points until one has
@@ -160,6 +165,7 @@ impl Default for Settings {
             restoration_proximal: None,
             elastic: false,
             active_set: true,
+            convex_hessian: false,
         }
     }
 }
@@ -303,6 +309,7 @@ pub(crate) fn solve(
     )
     .map_err(|e| format!("KKT analysis failed: {e}"))?;
     let mut eval = Evaluator::new(nlp, &data.jacobian);
+    eval.convex = settings.convex_hessian;
     let nnz_h = data.hessian.len();
     // Starting multipliers of the wrong lengths or not finite are ignored.
     let warm = warm.filter(|w| w.check(n, m).is_ok());

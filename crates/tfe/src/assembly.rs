@@ -4,6 +4,7 @@
 use crate::basis::StateWeights;
 use crate::dynamics::Dynamics;
 use crate::grid::Kind;
+use crate::psd::Psd;
 use crate::transcription::{controls, local_index, local_state, Transcription};
 use nlp::{EvalError, Nlp};
 
@@ -304,11 +305,59 @@ impl<D: Dynamics> Nlp for Transcription<D> {
         lambda: &[f64],
         values: &mut [f64],
     ) -> Result<(), EvalError> {
+        values.fill(0.0);
+        self.constraint_hessian(z, lambda, &mut Sink::Global(values))?;
+        self.add_cost_hessian(obj_factor, values);
+        EvalError::check_finite("Hessian of the Lagrangian", values)
+    }
+
+    fn convex_hessian_values(
+        &self,
+        z: &[f64],
+        obj_factor: f64,
+        lambda: &[f64],
+        values: &mut [f64],
+    ) -> Result<bool, EvalError> {
+        let nl = 4 * self.grid.nd;
+        let mut blocks = vec![0.0; self.grid.nt * nl * nl];
+        self.constraint_hessian(z, lambda, &mut Sink::Blocks(&mut blocks))?;
+        values.fill(0.0);
+        let mut clip = Psd::new(nl);
+        for (block, slots) in blocks.chunks_mut(nl * nl).zip(&self.hess_slots) {
+            clip.part(block);
+            for r in 0..nl {
+                for c in 0..=r {
+                    values[slots[r * nl + c]] += block[r * nl + c];
+                }
+            }
+        }
+        self.add_cost_hessian(obj_factor, values);
+        EvalError::check_finite("convexified Hessian of the Lagrangian", values)?;
+        Ok(true)
+    }
+}
+
+impl<D: Dynamics> Transcription<D> {
+    /// The constraints' part of the Hessian of the Lagrangian, `Σ λ_i ∇²g_i`,
+    /// into `sink`: the global lower triangle, or one dense block per
+    /// interval (its own lower triangle, local unknowns in the order of
+    /// `hess_slots`), each holding the terms of that interval's points and
+    /// stations.
+    fn constraint_hessian(
+        &self,
+        z: &[f64],
+        lambda: &[f64],
+        sink: &mut Sink,
+    ) -> Result<(), EvalError> {
         let g = &self.grid;
         let nd = g.nd;
         let nx = 3 * nd;
         let nl = 4 * nd;
-        values.fill(0.0);
+        // A block's own positions, for a sink of interval blocks.
+        let identity: Vec<usize> = match sink {
+            Sink::Global(_) => Vec::new(),
+            Sink::Blocks(_) => (0..nl * nl).collect(),
+        };
         // The points' dynamics Hessians in parallel, then their scatter into
         // the shared interval blocks in point order.
         {
@@ -344,7 +393,8 @@ impl<D: Dynamics> Nlp for Transcription<D> {
             for (point, hx) in point_hessians.chunks(nx2).enumerate() {
                 let (j, gauss) = (point / 2, point % 2);
                 let k = &self.weight_products[gauss];
-                scatter_point_hessian(nd, hx, k, &self.hess_slots[j], values);
+                let (slots, out) = sink.interval(j, &self.hess_slots, &identity);
+                scatter_point_hessian(nd, hx, k, slots, out);
             }
         }
         let mut l = Local::new(nd, g.nc);
@@ -361,11 +411,11 @@ impl<D: Dynamics> Nlp for Transcription<D> {
             f.hessian(&l.q, &l.v, lam, &mut h)?;
             // The station's block inside an interval block: interval j (offset 0) or, at the end, interval j − 1 (offset 2N_d).
             let (interval, offset) = if j < g.nt { (j, 0) } else { (j - 1, n2) };
-            let slots = &self.hess_slots[interval];
+            let (slots, out) = sink.interval(interval, &self.hess_slots, &identity);
             let fcol = |loc: usize| if loc % 2 == 1 { nd + loc / 2 } else { loc / 2 };
             for r in 0..n2 {
                 for c in 0..=r {
-                    values[slots[(offset + r) * nl + offset + c]] += h[fcol(r) * n2 + fcol(c)];
+                    out[slots[(offset + r) * nl + offset + c]] += h[fcol(r) * n2 + fcol(c)];
                 }
             }
         }
@@ -381,16 +431,48 @@ impl<D: Dynamics> Nlp for Transcription<D> {
                     local_state(g, z, j, &p.weights, &mut l.q, &mut l.v, &mut l.a);
                     c.function.hessian(&l.q, &l.v, &l.a, lam, &mut hx)?;
                     let k = &self.weight_products[gauss];
-                    scatter_point_hessian(nd, &hx, k, &self.hess_slots[j], values);
+                    let (slots, out) = sink.interval(j, &self.hess_slots, &identity);
+                    scatter_point_hessian(nd, &hx, k, slots, out);
                 }
             }
         }
+        Ok(())
+    }
+
+    /// Adds `σ ∇²f` (the criterion's constant Hessian) to the global lower triangle.
+    fn add_cost_hessian(&self, obj_factor: f64, values: &mut [f64]) {
         if obj_factor != 0.0 {
             for &(slot, v) in &self.hess_cost {
                 values[slot] += obj_factor * v;
             }
         }
-        EvalError::check_finite("Hessian of the Lagrangian", values)
+    }
+}
+
+/// Where [`Transcription::constraint_hessian`] adds its terms.
+enum Sink<'a> {
+    /// The global lower triangle, in the order of the Hessian structure.
+    Global(&'a mut [f64]),
+    /// One `4N_d × 4N_d` block per interval, row-major.
+    Blocks(&'a mut [f64]),
+}
+
+impl Sink<'_> {
+    /// The positions and the values that interval `j`'s local entry
+    /// `(r, c)` adds into, at `slots[r * 4N_d + c]`.
+    fn interval<'s>(
+        &'s mut self,
+        j: usize,
+        hess_slots: &'s [Vec<usize>],
+        identity: &'s [usize],
+    ) -> (&'s [usize], &'s mut [f64]) {
+        match self {
+            Sink::Global(values) => (&hess_slots[j], values),
+            Sink::Blocks(blocks) => {
+                let size = identity.len();
+                (identity, &mut blocks[j * size..(j + 1) * size])
+            }
+        }
     }
 }
 

@@ -26,6 +26,7 @@ pub mod grid;
 mod guess;
 pub mod outputs;
 pub mod problem;
+mod psd;
 pub mod regrid;
 mod roundoff;
 pub mod transcription;
