@@ -75,6 +75,19 @@ const CENTRING_HELD: f64 = 0.1;
 /// QP is called inconsistent.
 const STUCK_STEPS: usize = 5;
 
+/// Iterations over which a QP with its rows met must halve its score (the
+/// largest of its scaled residuals and complementarity) or end as stalled.
+/// Weightlifting α_cc's step QPs stalled at μ near 1e-5, their steps
+/// blocked in turn by the same few variables, and 49 of them ran to the
+/// 200-iteration limit: with a window of 40 the case takes 80 SQP
+/// iterations and 2.3 s instead of 93 and 10.5 s (to 4.565 instead of
+/// 4.856; Ipopt 2.557), and the other 21 thesis cases end as before,
+/// iterate for iterate (`bench --backend sqp`); a window of 20 changed the
+/// sagittal arm's zero_end_acc case too. The sagittal arm's α_cc at
+/// N_t = 32 … 2048 and the consistent gait at 32 … 512 keep their
+/// iterations (`--grid`).
+const STALL_WINDOW: usize = 40;
+
 /// The largest relative dual residual of an inexact QP solution that is used.
 const INEXACT: f64 = 1e-3;
 
@@ -338,6 +351,8 @@ pub(crate) fn solve(kkt: &mut Kkt, qp: &QpProblem, tol: f64, max_iter: usize) ->
     let mut residuals: [f64; 3];
     // Consecutive long steps that left the primal residual in place.
     let (mut stuck, mut last_rp, mut last_alpha_p) = (0usize, f64::INFINITY, 0.0f64);
+    // The score of every iteration so far.
+    let mut scores: Vec<f64> = Vec::new();
     loop {
         // Residuals.
         v[..n].copy_from_slice(&y[..n]);
@@ -402,6 +417,19 @@ pub(crate) fn solve(kkt: &mut Kkt, qp: &QpProblem, tol: f64, max_iter: usize) ->
                 zu.clone(),
                 prod.clone(),
             );
+        }
+        // A QP whose rows are met but whose residuals no longer fall has
+        // stalled: it ends here, with its best iterate where that is good
+        // enough (below).
+        scores.push(score);
+        if scores.len() > STALL_WINDOW
+            && rp_norm / pnorm <= tol.max(1e-10)
+            && score > 0.5 * scores[scores.len() - 1 - STALL_WINDOW]
+        {
+            failure = Some(format!(
+                "stalled: the residuals fell by less than half in {STALL_WINDOW} iterations (dual {rd_norm:.1e}, primal {rp_norm:.1e}, mu {mu:.1e})"
+            ));
+            break;
         }
         if iterations >= max_iter {
             failure = Some(format!(
