@@ -81,8 +81,10 @@ const STUCK_STEPS: usize = 5;
 /// blocked in turn by the same few variables, and 49 of them ran to the
 /// 200-iteration limit: with a window of 40 the case takes 80 SQP
 /// iterations and 2.3 s instead of 93 and 10.5 s (to 4.565 instead of
-/// 4.856; Ipopt 2.557), and the other 21 thesis cases end as before,
-/// iterate for iterate (`bench --backend sqp`); a window of 20 changed the
+/// 4.856; Ipopt 2.557), and the other 21 thesis cases end with the same
+/// iterations and objectives (to the last bit), some with fewer
+/// factorisations (the large horizontal arm's α_ct 99 instead of 258;
+/// `bench --backend sqp`); a window of 20 changed the
 /// sagittal arm's zero_end_acc case too. The sagittal arm's α_cc at
 /// N_t = 32 … 2048 and the consistent gait at 32 … 512 keep their
 /// iterations (`--grid`).

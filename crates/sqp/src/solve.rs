@@ -67,7 +67,12 @@ pub struct Settings {
     /// The QPs take the NLP's positive semidefinite modification of the
     /// Hessian ([`nlp::Nlp::convex_hessian_values`]: the transcription
     /// replaces every interval's block by its positive semidefinite part)
-    /// where it has one, instead of the exact Hessian.
+    /// where it has one, instead of the exact Hessian. Off by default: the
+    /// QPs' matrices become quasi-definite, but the SQP converges linearly
+    /// (`bench --backend sqp --option sqp:convex_hessian=yes`: 5 of the 22
+    /// thesis cases *solved*, the others *acceptable* or at the iteration
+    /// limit; the sagittal arm's α_cc at N_t = 32 in 116 iterations
+    /// against 13; see vendor-notes.md).
     pub convex_hessian: bool,
 }
 
