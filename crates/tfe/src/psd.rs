@@ -18,9 +18,9 @@ pub(crate) struct Psd {
     v: Vec<f64>,
 }
 
-/// Cyclic Jacobi sweeps before giving up on full convergence (each sweep
-/// squares the off-diagonal part once it is small; 10 is ample for the
-/// blocks of up to 4N_d = 40 unknowns met here).
+/// Cyclic Jacobi sweeps at most: once small, the off-diagonal part falls
+/// quadratically from sweep to sweep, so the limit only guards against a
+/// block that never converges (one with non-finite entries).
 const SWEEPS: usize = 30;
 
 impl Psd {
@@ -141,8 +141,8 @@ fn jacobi(a: &mut [f64], v: &mut [f64], k: usize) {
                 }
                 // The rotation that zeroes a[p][q] (Golub and Van Loan, 8.5.2).
                 let theta = (a[q * k + q] - a[p * k + p]) / (2.0 * apq);
+                // (`signum` of 0 is 1: a rotation by 45°.)
                 let t = theta.signum() / (theta.abs() + (theta * theta + 1.0).sqrt());
-                let t = if theta == 0.0 { 1.0 } else { t };
                 let c = 1.0 / (t * t + 1.0).sqrt();
                 let s = t * c;
                 for r in 0..k {
