@@ -111,27 +111,27 @@ fn every_models_convex_hessian_is_positive_semidefinite() {
             .unwrap());
         let h = dense(n, &structure, &convex);
         let scale = h.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-        for _ in 0..50 {
+        // x'Mx on a random x, and whether it is negative beyond round-off
+        // (relative to the largest value x'Mx can take).
+        let mut negative_form = |m: &[f64]| {
             let x: Vec<f64> = (0..n).map(|_| rng.next()).collect();
             let norm2: f64 = x.iter().map(|v| v * v).sum();
             let form: f64 = (0..n)
-                .map(|r| x[r] * (0..n).map(|c| h[r * n + c] * x[c]).sum::<f64>())
+                .map(|r| x[r] * (0..n).map(|c| m[r * n + c] * x[c]).sum::<f64>())
                 .sum();
+            (form, form < -1e-12 * scale * norm2 * n as f64)
+        };
+        for _ in 0..50 {
+            let (form, negative) = negative_form(&h);
             assert!(
-                form >= -1e-12 * scale * norm2 * n as f64,
+                !negative,
                 "{}: x'Hx = {form:e} (scale {scale:e})",
                 path.display()
             );
         }
         // The same check finds the exact Hessian indefinite.
         let he = dense(n, &structure, &exact);
-        let negative = (0..50).any(|_| {
-            let x: Vec<f64> = (0..n).map(|_| rng.next()).collect();
-            let form: f64 = (0..n)
-                .map(|r| x[r] * (0..n).map(|c| he[r * n + c] * x[c]).sum::<f64>())
-                .sum();
-            form < -1e-12 * scale * n as f64
-        });
+        let negative = (0..50).any(|_| negative_form(&he).1);
         indefinite += usize::from(negative);
         clipped += usize::from(exact != convex);
     }

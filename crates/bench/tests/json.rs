@@ -16,6 +16,16 @@ fn bench(args: &[&str], path: &std::path::Path) -> std::process::Output {
     out
 }
 
+/// Runs the bench with `args` (`name` tells its JSON file apart) and
+/// returns its `--json` output.
+fn bench_json(name: &str, args: &[&str]) -> serde_json::Value {
+    let path = std::env::temp_dir().join(format!("bench-{name}-{}.json", std::process::id()));
+    bench(args, &path);
+    let v = serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();
+    std::fs::remove_file(&path).ok();
+    v
+}
+
 #[test]
 fn json_has_the_documented_fields() {
     let path = std::env::temp_dir().join(format!("bench-{}.json", std::process::id()));
@@ -92,8 +102,8 @@ fn json_has_the_documented_fields() {
 
 #[test]
 fn sqp_runs_count_their_factorisations_and_qp_iterations() {
-    let path = std::env::temp_dir().join(format!("bench-sqp-{}.json", std::process::id()));
-    bench(
+    let v = bench_json(
+        "sqp",
         &[
             "--backend",
             "ipopt,sqp",
@@ -104,10 +114,7 @@ fn sqp_runs_count_their_factorisations_and_qp_iterations() {
             "--no-variants",
             "--quiet",
         ],
-        &path,
     );
-    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();
-    std::fs::remove_file(&path).ok();
     let runs = v["runs"].as_array().unwrap();
     let run = |backend: &str| {
         runs.iter()
@@ -142,8 +149,8 @@ fn sqp_runs_count_their_factorisations_and_qp_iterations() {
 
 #[test]
 fn repeats_keep_the_fastest_solve_and_record_every_wall_time() {
-    let path = std::env::temp_dir().join(format!("bench-repeat-{}.json", std::process::id()));
-    bench(
+    let v = bench_json(
+        "repeat",
         &[
             "--backend",
             "sqp",
@@ -156,10 +163,7 @@ fn repeats_keep_the_fastest_solve_and_record_every_wall_time() {
             "3",
             "--quiet",
         ],
-        &path,
     );
-    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();
-    std::fs::remove_file(&path).ok();
     let run = &v["runs"][0];
     let walls: Vec<f64> = run["wall_s_repeats"]
         .as_array()

@@ -23,7 +23,7 @@
 //!   and AMD, the same algorithm in C, which stops at an exactly zero pivot.
 //!
 //! ```
-//! use sparse::{Kind, Pattern, refine};
+//! use sparse::{Kind, Pattern};
 //!
 //! // [[4, 1], [1, -2]]: one positive and one negative eigenvalue.
 //! let pattern = Pattern::new(2, &[(0, 0), (1, 0), (1, 1)]).unwrap();
@@ -34,7 +34,6 @@
 //! let mut x = [5.0, -1.0];
 //! factor.solve(&mut x);
 //! assert!((4.0 * x[0] + x[1] - 5.0).abs() < 1e-12 && (x[0] - 2.0 * x[1] + 1.0).abs() < 1e-12);
-//! # let _ = refine;
 //! ```
 #![warn(missing_docs)]
 // Sparse kernels index several arrays by one position; iterators would hide that.
@@ -48,7 +47,7 @@ mod suitesparse;
 
 pub use ldl::NativeLdl;
 pub use pattern::Pattern;
-pub use refinement::{refine, Refinement};
+pub use refinement::Refinement;
 #[cfg(feature = "suitesparse")]
 pub use suitesparse::SuiteSparseLdl;
 

@@ -19,22 +19,6 @@
 
 use crate::{Factor, Pattern};
 
-/// Solves `K x = b` by the factorisation plus GMRES refinement against the
-/// exact matrix `K` (values in pattern order, `exact`), at most `max_steps`
-/// GMRES steps, to a backward error of 4ε. `x` receives the solution;
-/// returns the final residual's max norm. Allocates its scratch vectors; a
-/// caller that solves many times keeps a [`Refinement`] instead.
-pub fn refine(
-    pattern: &Pattern,
-    exact: &[f64],
-    factor: &dyn Factor,
-    b: &[f64],
-    x: &mut [f64],
-    max_steps: usize,
-) -> f64 {
-    Refinement::default().refine(pattern, exact, factor, b, x, max_steps)
-}
-
 /// The refinement's target and its scratch vectors, kept between solves so
 /// that once they have grown to the system's size a solve allocates only
 /// GMRES's small Hessenberg matrix (`steps²`).
@@ -79,7 +63,10 @@ impl Refinement {
         self.target = target;
     }
 
-    /// [`refine`] with these scratch vectors and this target. The residual
+    /// Solves `K x = b` by the factorisation plus at most `max_steps` GMRES
+    /// steps against the exact matrix `K` (values in pattern order,
+    /// `exact`), with these scratch vectors and this target; `x` receives
+    /// the solution, and the final residual's max norm is returned. The residual
     /// is judged by the componentwise backward error
     /// `max_i |r_i| / (|K| |x| + |b|)_i` (Arioli, Demmel and Duff's
     /// measure), not its max norm: in an interior-point KKT system the rows

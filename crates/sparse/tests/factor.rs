@@ -3,7 +3,7 @@
 //! elimination, their inertia against the block sizes, and refinement.
 #![allow(clippy::needless_range_loop)]
 
-use sparse::{refine, Factor, Kind, Pattern};
+use sparse::{Factor, Kind, Pattern, Refinement};
 
 struct Lcg(u64);
 impl Lcg {
@@ -142,7 +142,7 @@ fn implementations_agree_on_the_same_system() {
             let mut f: Box<dyn Factor> = k.factor(&pattern).unwrap();
             f.factor(&values).unwrap();
             let mut x = vec![0.0; 290];
-            let res = refine(&pattern, &values, f.as_ref(), &b, &mut x, 5);
+            let res = Refinement::default().refine(&pattern, &values, f.as_ref(), &b, &mut x, 5);
             assert!(res < 1e-9, "{k:?}: residual {res}");
             x
         })
@@ -173,7 +173,7 @@ fn refinement_meets_the_constraint_rows_beside_huge_pinned_terms() {
         let mut f = kind.factor(&pattern).unwrap();
         f.factor(&regularised).unwrap();
         let mut x = [0.0; 3];
-        refine(&pattern, &exact, f.as_ref(), &b, &mut x, 10);
+        Refinement::default().refine(&pattern, &exact, f.as_ref(), &b, &mut x, 10);
         let row = (b[2] - x[0] - x[1]).abs();
         assert!(
             row < 1e-14,

@@ -410,7 +410,8 @@ pub(crate) fn solve(kkt: &mut Kkt, qp: &QpProblem, tol: f64, max_iter: usize) ->
         // The best iterate with the linearised constraints met, scored by
         // its dual residual and complementarity.
         let score_dual = (rd_norm / gnorm).max(10.0 * mu);
-        if rp_norm / pnorm <= tol.max(1e-10) && score_dual < best.0 {
+        let rows_close = rp_norm / pnorm <= tol.max(1e-10);
+        if rows_close && score_dual < best.0 {
             best = (
                 score_dual,
                 y.clone(),
@@ -425,7 +426,7 @@ pub(crate) fn solve(kkt: &mut Kkt, qp: &QpProblem, tol: f64, max_iter: usize) ->
         // enough (below).
         scores.push(score);
         if scores.len() > STALL_WINDOW
-            && rp_norm / pnorm <= tol.max(1e-10)
+            && rows_close
             && score > 0.5 * scores[scores.len() - 1 - STALL_WINDOW]
         {
             failure = Some(format!(

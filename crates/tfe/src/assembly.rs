@@ -319,7 +319,12 @@ impl<D: Dynamics> Nlp for Transcription<D> {
         values: &mut [f64],
     ) -> Result<bool, EvalError> {
         let nl = 4 * self.grid.nd;
-        let mut blocks = vec![0.0; self.grid.nt * nl * nl];
+        let mut blocks = self
+            .interval_blocks
+            .lock()
+            .unwrap_or_else(|poisoned| poisoned.into_inner());
+        blocks.clear();
+        blocks.resize(self.grid.nt * nl * nl, 0.0);
         self.constraint_hessian(z, lambda, &mut Sink::Blocks(&mut blocks))?;
         values.fill(0.0);
         let mut clip = Psd::new(nl);

@@ -66,6 +66,10 @@ pub struct Transcription<D: Dynamics> {
     /// Per collocation point, its `3N_d × 3N_d` dynamics Hessian, kept
     /// between calls so that the Hessian evaluation does not allocate.
     pub(crate) point_hessians: std::sync::Mutex<Vec<f64>>,
+    /// Per interval, its dense `4N_d × 4N_d` block of the constraints'
+    /// Hessian, kept between calls of the convexified Hessian (sized on
+    /// the first; empty where it is never asked for).
+    pub(crate) interval_blocks: std::sync::Mutex<Vec<f64>>,
     /// Most threads the evaluation may use (default: the machine's cores).
     pub(crate) threads: usize,
     pub(crate) initial: Vec<f64>,
@@ -331,6 +335,7 @@ impl<D: Dynamics> Transcription<D> {
             hess_slots,
             hess_cost,
             point_hessians: std::sync::Mutex::new(Vec::new()),
+            interval_blocks: std::sync::Mutex::new(Vec::new()),
             threads: default_threads(),
             initial: vec![0.0; n],
             fixed_names,
