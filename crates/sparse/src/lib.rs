@@ -40,12 +40,14 @@
 #![allow(clippy::needless_range_loop)]
 
 mod ldl;
+mod multifrontal;
 mod pattern;
 mod refinement;
 #[cfg(feature = "suitesparse")]
 mod suitesparse;
 
 pub use ldl::NativeLdl;
+pub use multifrontal::{MultifrontalLdl, THRESHOLD};
 pub use pattern::Pattern;
 pub use refinement::Refinement;
 #[cfg(feature = "suitesparse")]
@@ -94,6 +96,8 @@ pub trait Factor: Send {
 pub enum Kind {
     /// Pure-Rust up-looking LDLᵀ with AMD ordering.
     Native,
+    /// Pure-Rust multifrontal LDLᵀ with threshold 1×1/2×2 pivoting.
+    Multifrontal,
     /// SuiteSparse LDL + AMD (feature `suitesparse`).
     SuiteSparse,
 }
@@ -110,7 +114,7 @@ impl Kind {
 
     /// Every implementation compiled into this build.
     pub fn available() -> Vec<Kind> {
-        let mut kinds = vec![Kind::Native];
+        let mut kinds = vec![Kind::Native, Kind::Multifrontal];
         if cfg!(feature = "suitesparse") {
             kinds.push(Kind::SuiteSparse);
         }
@@ -121,6 +125,7 @@ impl Kind {
     pub fn as_str(self) -> &'static str {
         match self {
             Kind::Native => "native",
+            Kind::Multifrontal => "multifrontal",
             Kind::SuiteSparse => "suitesparse",
         }
     }
@@ -129,15 +134,23 @@ impl Kind {
     pub fn parse(text: &str) -> Option<Kind> {
         match text {
             "native" => Some(Kind::Native),
+            "multifrontal" => Some(Kind::Multifrontal),
             "suitesparse" => Some(Kind::SuiteSparse),
             _ => None,
         }
+    }
+
+    /// Whether the factorisation pivots, so that it needs no leading pivot
+    /// non-zero (and the caller no static regularisation).
+    pub fn pivots(self) -> bool {
+        self == Kind::Multifrontal
     }
 
     /// A factorisation of this kind for `pattern` (ordered and analysed).
     pub fn factor(self, pattern: &Pattern) -> Result<Box<dyn Factor>, FactorError> {
         match self {
             Kind::Native => Ok(Box::new(NativeLdl::new(pattern))),
+            Kind::Multifrontal => Ok(Box::new(MultifrontalLdl::new(pattern))),
             #[cfg(feature = "suitesparse")]
             Kind::SuiteSparse => Ok(Box::new(SuiteSparseLdl::new(pattern)?)),
             #[cfg(not(feature = "suitesparse"))]

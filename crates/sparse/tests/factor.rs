@@ -276,3 +276,151 @@ fn refinement_stops_at_its_target() {
         assert!(error <= 1e-9, "{kind:?}: backward error {error:e}");
     }
 }
+
+/// `b` minus `K x` for the symmetric matrix of the triplets, as a max norm
+/// relative to `|K| |x| + |b|` (the componentwise backward error).
+fn backward_error(n: usize, t: &[(usize, usize)], v: &[f64], x: &[f64], b: &[f64]) -> f64 {
+    let (mut r, mut scale) = (b.to_vec(), b.iter().map(|b| b.abs()).collect::<Vec<_>>());
+    for (&(i, j), &a) in t.iter().zip(v) {
+        r[i] -= a * x[j];
+        scale[i] += (a * x[j]).abs();
+        if i != j {
+            r[j] -= a * x[i];
+            scale[j] += (a * x[i]).abs();
+        }
+    }
+    (0..n)
+        .map(|i| {
+            if scale[i] > 0.0 {
+                r[i].abs() / scale[i]
+            } else {
+                0.0
+            }
+        })
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn the_pivoting_factorisation_solves_saddle_points_with_a_zero_block() {
+    // [H Aᵀ; A 0]: every dual pivot is zero until a primal neighbour is
+    // eliminated. The unpivoted LDLᵀ needs D > 0 here.
+    for (n, m, seed) in [(5, 2, 2), (40, 17, 3), (2000, 900, 5)] {
+        let (t, v) = kkt(n, m, 0.0, seed);
+        let pattern = Pattern::new(n + m, &t).unwrap();
+        let values = pattern.assemble(&v);
+        let mut f = sparse::MultifrontalLdl::new(&pattern);
+        let inertia = f.factor(&values).unwrap();
+        assert_eq!(
+            (inertia.positive, inertia.negative, inertia.zero),
+            (n, m, 0),
+            "n={n}"
+        );
+        let mut rng = Lcg(seed + 7);
+        let b: Vec<f64> = (0..n + m).map(|_| rng.next()).collect();
+        let mut x = b.clone();
+        f.solve(&mut x);
+        let error = backward_error(n + m, &t, &v, &x, &b);
+        assert!(error < 1e-12, "n={n}: backward error {error}");
+        if n < 100 {
+            let expected = dense_solve(dense(n + m, &t, &v), b.clone());
+            let err = x
+                .iter()
+                .zip(&expected)
+                .map(|(a, e)| (a - e).abs())
+                .fold(0.0, f64::max);
+            assert!(err < 1e-10, "n={n}: error {err}");
+        }
+    }
+}
+
+#[test]
+fn the_pivoting_factorisation_keeps_its_accuracy_where_pivots_would_grow() {
+    // A tridiagonal matrix with diagonal entries of 1e-9 beside off-diagonal
+    // ones near 1: whatever the order, every leading pivot is tiny, and the
+    // unpivoted LDLᵀ's multipliers grow to 1e9 (its backward error was
+    // 4.7e-8, the pivoting one's 1.8e-16). Pivoting takes 2×2 blocks.
+    let n = 60;
+    let mut rng = Lcg(17);
+    let (mut t, mut v) = (Vec::new(), Vec::new());
+    for i in 0..n {
+        t.push((i, i));
+        v.push(if i % 2 == 0 { 1e-9 } else { -1e-9 });
+        if i > 0 {
+            t.push((i, i - 1));
+            v.push(1.0 + 0.5 * rng.next());
+        }
+    }
+    let pattern = Pattern::new(n, &t).unwrap();
+    let values = pattern.assemble(&v);
+    let b: Vec<f64> = (0..n).map(|i| (i as f64 * 0.7).cos()).collect();
+    let solve = |mut f: Box<dyn Factor>| {
+        f.factor(&values).unwrap();
+        let mut x = b.clone();
+        f.solve(&mut x);
+        backward_error(n, &t, &v, &x, &b)
+    };
+    let pivoted = solve(Kind::Multifrontal.factor(&pattern).unwrap());
+    let unpivoted = solve(Kind::Native.factor(&pattern).unwrap());
+    assert!(pivoted < 1e-14, "pivoted: backward error {pivoted}");
+    assert!(
+        unpivoted > 1e3 * pivoted,
+        "unpivoted: backward error {unpivoted}"
+    );
+}
+
+#[test]
+fn a_front_delays_a_pivot_it_cannot_take_to_its_parent() {
+    // H tridiagonal, and every third variable fixed by a row of its own
+    // (x_i = b_i): the dual rows have degree 1, so AMD eliminates them
+    // first, each alone in a leaf front. With a dual diagonal of -10 each
+    // leaf takes its 1×1 pivot; with a zero one it must delay it to the
+    // parent, which holds the primal neighbour.
+    let n = 300;
+    let (mut t, mut v) = (Vec::new(), Vec::new());
+    for i in 0..n {
+        t.push((i, i));
+        v.push(4.0);
+        if i > 0 {
+            t.push((i, i - 1));
+            v.push(-1.0);
+        }
+    }
+    let m = n / 3;
+    for r in 0..m {
+        t.push((n + r, 3 * r));
+        v.push(1.0);
+        t.push((n + r, n + r));
+        v.push(-10.0);
+    }
+    let pattern = Pattern::new(n + m, &t).unwrap();
+    let mut f = sparse::MultifrontalLdl::new(&pattern);
+    f.factor(&pattern.assemble(&v)).unwrap();
+    assert_eq!(f.delayed(), 0);
+    for (k, &(i, j)) in t.iter().enumerate() {
+        if i == j && i >= n {
+            v[k] = 0.0;
+        }
+    }
+    let inertia = f.factor(&pattern.assemble(&v)).unwrap();
+    assert_eq!(
+        (inertia.positive, inertia.negative, inertia.zero),
+        (n, m, 0)
+    );
+    assert!(f.delayed() >= m / 2, "{} pivots delayed", f.delayed());
+    let b: Vec<f64> = (0..n + m).map(|i| (i as f64).sin()).collect();
+    let mut x = b.clone();
+    f.solve(&mut x);
+    let error = backward_error(n + m, &t, &v, &x, &b);
+    assert!(error < 1e-14, "backward error {error}");
+}
+
+#[test]
+fn a_singular_matrix_is_an_error_for_the_pivoting_factorisation() {
+    // [[1, 1, 0], [1, 1, 0], [0, 0, 0]]: rank 1.
+    let pattern = Pattern::new(3, &[(0, 0), (1, 0), (1, 1), (2, 2)]).unwrap();
+    let mut f = sparse::MultifrontalLdl::new(&pattern);
+    assert!(f.factor(&pattern.assemble(&[1.0, 1.0, 1.0, 0.0])).is_err());
+    // The same pattern with a regular matrix works.
+    let inertia = f.factor(&pattern.assemble(&[1.0, 2.0, 1.0, -3.0])).unwrap();
+    assert_eq!((inertia.positive, inertia.negative), (1, 2));
+}

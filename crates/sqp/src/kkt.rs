@@ -71,6 +71,9 @@ pub(crate) struct Kkt {
     /// dependent (so it is not the default: with 1e-8 from the start the
     /// gait failed and 20 of the 22 thesis cases converged).
     pub dual_reg: f64,
+    /// The static regularisation of the primal diagonal: [`DELTA_PRIMAL`],
+    /// or none for a factorisation that pivots.
+    delta_primal: f64,
 }
 
 impl Kkt {
@@ -166,7 +169,15 @@ impl Kkt {
             time: Duration::ZERO,
             factor_time: Duration::ZERO,
             refinement: sparse::Refinement::default(),
-            dual_reg: DELTA_DUAL,
+            // A pivoting factorisation needs no regularisation, and its
+            // solves are then far more accurate against the unregularised
+            // matrix: on the sagittal arm's α_cc (N_t = 32), componentwise
+            // backward errors before refinement above 1e-2 in 68 of 227
+            // solves with it, 16 of 258 without; on the consistent gait at
+            // N_t = 256, in none of 644 (the unpivoted LDLᵀ, regularised:
+            // 459 of 595).
+            dual_reg: if kind.pivots() { 0.0 } else { DELTA_DUAL },
+            delta_primal: if kind.pivots() { 0.0 } else { DELTA_PRIMAL },
             factorizations: 0,
         })
     }
@@ -251,7 +262,7 @@ impl Kkt {
         self.work.copy_from_slice(&self.exact);
         for j in 0..self.n {
             if !self.fixed[j] {
-                self.work[self.pattern.diagonal(j)] += DELTA_PRIMAL;
+                self.work[self.pattern.diagonal(j)] += self.delta_primal;
             }
         }
         for i in 0..self.m {
@@ -272,7 +283,11 @@ impl Kkt {
         if self.dual_reg >= DELTA_DUAL_MAX {
             return false;
         }
-        self.dual_reg = (100.0 * self.dual_reg).min(DELTA_DUAL_MAX);
+        self.dual_reg = if self.dual_reg == 0.0 {
+            DELTA_DUAL
+        } else {
+            (100.0 * self.dual_reg).min(DELTA_DUAL_MAX)
+        };
         true
     }
 

@@ -242,6 +242,7 @@ impl Sqp {
             factorizations: out.factorizations,
             linear_solver: match settings.linear_solver {
                 Kind::Native => "native-ldl",
+                Kind::Multifrontal => "multifrontal-ldl",
                 Kind::SuiteSparse => "suitesparse-ldl",
             },
         })
@@ -259,6 +260,7 @@ impl Solver for Sqp {
                 "SuiteSparse LDL 2.2 + AMD 2.4 (libsuitesparse-dev; linear_solver=native: pure-Rust LDLᵀ + AMD)"
             }
             Kind::Native => "pure-Rust LDLᵀ + AMD",
+            Kind::Multifrontal => "pure-Rust multifrontal LDLᵀ (1×1/2×2 pivots) + AMD",
         };
         Availability::Available {
             versions: format!("optcon SQP {}, {linear}", env!("CARGO_PKG_VERSION")),

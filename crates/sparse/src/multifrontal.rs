@@ -1,0 +1,785 @@
+//! The pivoting LDLᵀ: multifrontal, with threshold Bunch–Kaufman pivots
+//! (1×1 and 2×2 blocks of `D`) and delayed pivots.
+//!
+//! The symbolic phase (once per pattern) orders the matrix by AMD, relabels
+//! it by a postorder of its elimination tree and groups chains of columns
+//! into relaxed supernodes. The numeric phase visits the supernodes children
+//! first. Each one's dense *front* holds its own columns, the pivots its
+//! children could not take (delayed), and the rows below them; it gathers
+//! the matrix's entries and its children's Schur complements, then
+//! eliminates the fully summed columns with pivots chosen by the threshold
+//! test of Duff and Reid (as MA27/MA57 do):
+//!
+//! - a 1×1 pivot `a_tt` where `|a_tt| ≥ u max_{i≠t} |a_it|`;
+//! - else a 2×2 pivot `(t, r)` with `r` the largest fully summed entry of
+//!   column `t`, where `|A₂⁻¹| (γ_t, γ_r)ᵀ ≤ (1/u, 1/u)ᵀ`, `γ` the columns'
+//!   largest other entries;
+//! - else the column waits for the parent's front (delayed), where more
+//!   rows are fully summed. A root front takes the best pivot it has.
+//!
+//! The threshold `u` = [`THRESHOLD`] bounds the growth of `L`'s entries by
+//! `1/u` per elimination, which the unpivoted LDLᵀ cannot: it needs every
+//! leading pivot non-zero, and the KKT matrices of late QPs are not
+//! quasi-definite (see vendor-notes.md). So this one needs no static
+//! regularisation, and zero diagonals (equality rows) are no obstacle. The
+//! inertia is counted from the blocks of `D` (Sylvester's law).
+
+use crate::ldl::{amd_order, symbolic};
+use crate::pattern::{Pattern, Permuted};
+use crate::{Factor, FactorError, Inertia};
+
+/// Pivots (eigenvalues of `D`'s blocks) smaller than this count as zero in
+/// the inertia, as in the unpivoted LDLᵀ.
+const TINY: f64 = 1e-13;
+/// The threshold `u` of the pivot test: Ipopt's default for MUMPS
+/// (`mumps_pivtol`). On the sagittal arm's α_cc (N_t = 32) it delayed 141
+/// pivots per factorisation against 395 at 0.01 (MA57's and MUMPS' own
+/// default), whose larger fronts took 0.38 s of factorisation against
+/// 0.09 s, and fewer of its solves were inaccurate before refinement
+/// (componentwise backward errors above 1e-2 in 16 of 258 solves, against
+/// 53 of 244).
+pub const THRESHOLD: f64 = 1e-6;
+const NONE: usize = usize::MAX;
+
+/// Whether the chain's next column joins a supernode of `ncols` columns
+/// (after joining) whose dense trapezoid would hold `zeros` explicit zeros
+/// out of `area` entries. CHOLMOD's rule with a quarter of its zeros:
+/// CHOLMOD's own (4 columns always, 80 % zeros up to 16, 10 % up to 48,
+/// then 5 %) factorised the consistent gait's KKT matrices at N_t = 64 in
+/// 1.70 s, this one in 1.41 s, and single columns in 3.90 s, with six
+/// times the delayed pivots.
+fn relax(ncols: usize, zeros: usize, area: usize) -> bool {
+    let z = zeros as f64 / area.max(1) as f64;
+    ncols <= 1 || (ncols <= 16 && z < 0.2) || (ncols <= 48 && z < 0.025) || z < 0.0125
+}
+
+/// The supernodal structure of one pattern.
+#[derive(Debug, Clone)]
+struct Supernodes {
+    /// Supernode `s` holds the columns `start[s]..start[s + 1]` of the permuted matrix.
+    start: Vec<usize>,
+    /// Rows below supernode `s`'s columns: `rows[row_start[s]..row_start[s + 1]]`, sorted.
+    row_start: Vec<usize>,
+    rows: Vec<usize>,
+    /// Children of `s`: `children[child_start[s]..child_start[s + 1]]`.
+    child_start: Vec<usize>,
+    children: Vec<usize>,
+    /// Whether `s` is a root of the supernodal forest.
+    root: Vec<bool>,
+}
+
+/// The postorder of the forest `parent` (`NONE` marks roots).
+fn postorder(parent: &[usize]) -> Vec<usize> {
+    let n = parent.len();
+    let mut head = vec![NONE; n];
+    let mut next = vec![NONE; n];
+    // Children in decreasing order pushed as a list, so they come out increasing.
+    for j in (0..n).rev() {
+        if parent[j] != NONE {
+            next[j] = head[parent[j]];
+            head[parent[j]] = j;
+        }
+    }
+    let mut order = Vec::with_capacity(n);
+    let mut stack = Vec::new();
+    for r in 0..n {
+        if parent[r] != NONE {
+            continue;
+        }
+        stack.push(r);
+        while let Some(&top) = stack.last() {
+            let child = head[top];
+            if child == NONE {
+                stack.pop();
+                order.push(top);
+            } else {
+                head[top] = next[child];
+                stack.push(child);
+            }
+        }
+    }
+    order
+}
+
+impl Supernodes {
+    /// Supernodes of the postordered upper triangle `c` with elimination
+    /// tree `parent` and `L`'s column starts `l_start`; `lower_*` is its
+    /// lower triangle by columns.
+    fn new(
+        parent: &[usize],
+        l_start: &[usize],
+        lower_start: &[usize],
+        lower_rows: &[usize],
+    ) -> Supernodes {
+        let n = parent.len();
+        let count = |j: usize| l_start[j + 1] - l_start[j];
+        let mut start = vec![0];
+        let (mut s0, mut real) = (0usize, if n > 0 { count(0) + 1 } else { 0 });
+        for j in 0..n.saturating_sub(1) {
+            let next_real = real + count(j + 1) + 1;
+            let join = parent[j] == j + 1 && {
+                let ncols = j + 2 - s0;
+                let area = ncols * (ncols + 1) / 2 + ncols * count(j + 1);
+                relax(ncols, area - next_real, area)
+            };
+            if join {
+                real = next_real;
+            } else {
+                start.push(j + 1);
+                s0 = j + 1;
+                real = count(j + 1) + 1;
+            }
+        }
+        if n > 0 {
+            start.push(n);
+        }
+        let ns = start.len() - 1;
+        let mut of_column = vec![0usize; n];
+        for s in 0..ns {
+            of_column[start[s]..start[s + 1]].fill(s);
+        }
+        // Rows below each supernode: the matrix's entries below its last
+        // column and its children's rows below it (children come first).
+        let mut row_start = vec![0usize; ns + 1];
+        let mut rows = Vec::new();
+        let mut mark = vec![NONE; n];
+        let mut sn_parent = vec![NONE; ns];
+        let mut child_lists: Vec<Vec<usize>> = vec![Vec::new(); ns];
+        for s in 0..ns {
+            let last = start[s + 1] - 1;
+            let begin = rows.len();
+            for j in start[s]..=last {
+                for &i in &lower_rows[lower_start[j]..lower_start[j + 1]] {
+                    if i > last && mark[i] != s {
+                        mark[i] = s;
+                        rows.push(i);
+                    }
+                }
+            }
+            for &c in &child_lists[s] {
+                for q in row_start[c]..row_start[c + 1] {
+                    let i = rows[q];
+                    if i > last && mark[i] != s {
+                        mark[i] = s;
+                        rows.push(i);
+                    }
+                }
+            }
+            rows[begin..].sort_unstable();
+            row_start[s + 1] = rows.len();
+            if rows.len() > begin {
+                let p = of_column[rows[begin]];
+                sn_parent[s] = p;
+                child_lists[p].push(s);
+            }
+        }
+        let mut child_start = vec![0usize];
+        let mut children = Vec::new();
+        for list in &child_lists {
+            children.extend_from_slice(list);
+            child_start.push(children.len());
+        }
+        Supernodes {
+            start,
+            row_start,
+            rows,
+            child_start,
+            children,
+            root: sn_parent.iter().map(|&p| p == NONE).collect(),
+        }
+    }
+
+    fn len(&self) -> usize {
+        self.start.len() - 1
+    }
+}
+
+/// One front's share of the factor: its rows in pivot order (the first
+/// `nelim` eliminated here), `L`'s columns there and `D`'s blocks.
+#[derive(Debug, Clone, Default)]
+struct FrontFactor {
+    rows: Vec<usize>,
+    nelim: usize,
+    /// `f × nelim`, column-major: column `j`'s rows `j + 1..f` are `L`'s.
+    l: Vec<f64>,
+    /// `D`'s diagonal at the eliminated pivots.
+    d: Vec<f64>,
+    /// `off[j]`: `D[j + 1, j]` where a 2×2 block starts at `j`, else 0.
+    off: Vec<f64>,
+}
+
+/// A front's Schur complement, waiting for its parent.
+#[derive(Debug, Clone, Default)]
+struct Contribution {
+    /// Its rows; the first `delayed` are pivots this front could not take.
+    rows: Vec<usize>,
+    delayed: usize,
+    /// Where its `m × m` lower triangle (column-major) starts on the stack
+    /// of contribution blocks.
+    offset: usize,
+}
+
+/// A pivot choice at one step of a front's partial factorisation.
+enum Pivot {
+    One(usize),
+    Two(usize, usize),
+}
+
+/// Pure-Rust multifrontal LDLᵀ with threshold Bunch–Kaufman pivoting.
+#[derive(Debug, Clone)]
+pub struct MultifrontalLdl {
+    /// `perm[k]`: the original index of permuted column `k` (AMD, then postorder).
+    perm: Vec<usize>,
+    /// The permuted lower triangle by columns (diagonal first), and where
+    /// each entry comes from in the pattern's values.
+    lower_start: Vec<usize>,
+    lower_rows: Vec<usize>,
+    lower_source: Vec<usize>,
+    sn: Supernodes,
+    fronts: Vec<FrontFactor>,
+    contributions: Vec<Contribution>,
+    /// The contribution blocks waiting for their parents, children on top:
+    /// the supernodes are visited in postorder, so a front's children are
+    /// the blocks last pushed, and its own replaces them.
+    stack: Vec<f64>,
+    // Work arrays of the numeric phase.
+    map: Vec<usize>,
+    /// A child's rows' positions in its parent's front.
+    local: Vec<usize>,
+    front: Vec<f64>,
+    x: std::cell::RefCell<Vec<f64>>,
+}
+
+impl MultifrontalLdl {
+    /// Orders `pattern` by AMD and a postorder, and finds its supernodes.
+    pub fn new(pattern: &Pattern) -> MultifrontalLdl {
+        let n = pattern.n();
+        let (perm, lower_start, lower_rows, lower_source, sn) = analyse(pattern);
+        let ns = sn.len();
+        MultifrontalLdl {
+            perm,
+            lower_start,
+            lower_rows,
+            lower_source,
+            fronts: vec![FrontFactor::default(); ns],
+            contributions: vec![Contribution::default(); ns],
+            stack: Vec::new(),
+            sn,
+            map: vec![NONE; n],
+            local: Vec::new(),
+
+            front: Vec::new(),
+            x: std::cell::RefCell::new(vec![0.0; n]),
+        }
+    }
+
+    /// The largest pivots' growth bound `1/u` this factorisation keeps.
+    pub fn growth_bound() -> f64 {
+        1.0 / THRESHOLD
+    }
+
+    /// Supernodes of the symbolic analysis (for tests and reports).
+    pub fn supernodes(&self) -> usize {
+        self.sn.len()
+    }
+
+    /// Pivots delayed at the last factorisation, summed over the fronts
+    /// (a pivot delayed twice counts twice).
+    pub fn delayed(&self) -> usize {
+        self.contributions.iter().map(|c| c.delayed).sum()
+    }
+
+    /// Assembles supernode `s`'s front into `self.front` and its rows into
+    /// `rows`; returns the number of fully summed rows.
+    fn assemble(&mut self, s: usize, values: &[f64], rows: &mut Vec<usize>) -> usize {
+        let sn = &self.sn;
+        rows.clear();
+        for &c in &sn.children[sn.child_start[s]..sn.child_start[s + 1]] {
+            let cb = &self.contributions[c];
+            rows.extend_from_slice(&cb.rows[..cb.delayed]);
+        }
+        rows.extend(sn.start[s]..sn.start[s + 1]);
+        let fully_summed = rows.len();
+        rows.extend_from_slice(&sn.rows[sn.row_start[s]..sn.row_start[s + 1]]);
+        let f = rows.len();
+        for (local, &g) in rows.iter().enumerate() {
+            self.map[g] = local;
+        }
+        self.front.clear();
+        self.front.resize(f * f, 0.0);
+        let front = &mut self.front;
+        for j in sn.start[s]..sn.start[s + 1] {
+            let lj = self.map[j];
+            for q in self.lower_start[j]..self.lower_start[j + 1] {
+                let li = self.map[self.lower_rows[q]];
+                debug_assert!(li != NONE);
+                front[li.max(lj) + li.min(lj) * f] += values[self.lower_source[q]];
+            }
+        }
+        let local = &mut self.local;
+        for &c in &sn.children[sn.child_start[s]..sn.child_start[s + 1]] {
+            let cb = &mut self.contributions[c];
+            let m = cb.rows.len();
+            local.clear();
+            local.extend(cb.rows.iter().map(|&g| self.map[g]));
+            debug_assert!(local.iter().all(|&l| l != NONE));
+            for b in 0..m {
+                let lb = local[b];
+                let from = cb.offset + b * m;
+                let column = &self.stack[from..from + m];
+                for a in b..m {
+                    let la = local[a];
+                    let at = if la >= lb { la + lb * f } else { lb + la * f };
+                    front[at] += column[a];
+                }
+            }
+            cb.rows.clear();
+        }
+        if let Some(&first) = sn.children[sn.child_start[s]..sn.child_start[s + 1]].first() {
+            self.stack.truncate(self.contributions[first].offset);
+        }
+        fully_summed
+    }
+}
+
+/// The symbolic analysis: AMD, then a postorder of the elimination tree;
+/// returns the permutation, the permuted lower triangle and the supernodes.
+///
+/// (Ordering each weak column, whose diagonal is smaller than one of its
+/// entries, as one node with its largest neighbour, so that the two share
+/// a front and a 2×2 pivot, was measured and dropped: pairs chosen from the
+/// first matrix of a solve fitted the later ones badly, and on the
+/// consistent gait at N_t = 256 the delayed pivots rose from about 3 000 to
+/// 7 000–14 000 per factorisation and the factorisations took 17.5 s
+/// instead of 9.1 s.)
+#[allow(clippy::type_complexity)]
+fn analyse(pattern: &Pattern) -> (Vec<usize>, Vec<usize>, Vec<usize>, Vec<usize>, Supernodes) {
+    let amd = amd_order(pattern);
+    let (parent, _) = symbolic(&pattern.permuted(amd.clone()));
+    let post = postorder(&parent);
+    let perm: Vec<usize> = post.iter().map(|&k| amd[k]).collect();
+    let c = pattern.permuted(perm);
+    let (parent, l_start) = symbolic(&c);
+    let (lower_start, lower_rows, lower_source) = lower_triangle(&c);
+    let sn = Supernodes::new(&parent, &l_start, &lower_start, &lower_rows);
+    (c.perm, lower_start, lower_rows, lower_source, sn)
+}
+
+/// The lower triangle by columns of the permuted upper triangle `c` (rows
+/// ascending, so the diagonal first) and each entry's source in the pattern.
+fn lower_triangle(c: &Permuted) -> (Vec<usize>, Vec<usize>, Vec<usize>) {
+    let n = c.perm.len();
+    let mut start = vec![0usize; n + 1];
+    for &i in &c.rows {
+        start[i + 1] += 1;
+    }
+    for j in 0..n {
+        start[j + 1] += start[j];
+    }
+    let mut fill = start[..n].to_vec();
+    let mut rows = vec![0usize; c.rows.len()];
+    let mut source = vec![0usize; c.rows.len()];
+    for k in 0..n {
+        for q in c.col_start[k]..c.col_start[k + 1] {
+            let i = c.rows[q];
+            rows[fill[i]] = k;
+            source[fill[i]] = c.source[q];
+            fill[i] += 1;
+        }
+    }
+    (start, rows, source)
+}
+
+/// Entry `(i, j)` of the symmetric front stored by its lower triangle.
+#[inline]
+fn at(a: &[f64], f: usize, i: usize, j: usize) -> f64 {
+    if i >= j {
+        a[i + j * f]
+    } else {
+        a[j + i * f]
+    }
+}
+
+/// The largest `|a_it|` over the rows `from..f` other than `t` and `skip`.
+fn column_max(a: &[f64], f: usize, from: usize, t: usize, skip: usize) -> f64 {
+    let mut g = 0.0f64;
+    for i in from..t {
+        if i != skip {
+            g = g.max(a[t + i * f].abs());
+        }
+    }
+    for i in t + 1..f {
+        if i != skip {
+            g = g.max(a[i + t * f].abs());
+        }
+    }
+    g
+}
+
+/// The threshold pivot at step `k` among the fully summed rows `k..nfs`
+/// of a front of order `f`, or `None` where every candidate fails.
+///
+/// Candidates are tried from `hint` on, then from `k`: the columns before
+/// the last accepted pivot failed at the last step, and trying them first
+/// again at every step made the search quadratic in the front's order.
+fn choose(a: &[f64], f: usize, k: usize, nfs: usize, u: f64, hint: usize) -> Option<Pivot> {
+    let hint = hint.clamp(k, nfs);
+    for t in (hint..nfs).chain(k..hint) {
+        let att = a[t + t * f];
+        let gamma = column_max(a, f, k, t, NONE);
+        if att != 0.0 && att.abs() >= u * gamma {
+            return Some(Pivot::One(t));
+        }
+        if gamma == 0.0 {
+            continue;
+        }
+        // The partner: the largest fully summed entry of column t.
+        let (mut r, mut art) = (NONE, 0.0f64);
+        for i in k..nfs {
+            if i != t && at(a, f, i, t).abs() > art.abs() {
+                r = i;
+                art = at(a, f, i, t);
+            }
+        }
+        if r == NONE {
+            continue;
+        }
+        let arr = a[r + r * f];
+        let det = att * arr - art * art;
+        let (gt, gr) = (column_max(a, f, k, t, r), column_max(a, f, k, r, t));
+        if det != 0.0
+            && det.is_finite()
+            && u * (arr.abs() * gt + art.abs() * gr) <= det.abs()
+            && u * (art.abs() * gt + att.abs() * gr) <= det.abs()
+        {
+            return Some(Pivot::Two(t, r));
+        }
+    }
+    None
+}
+
+/// A root front's last resort: the largest diagonal, or else any 2×2 block
+/// with a non-zero determinant.
+fn fallback(a: &[f64], f: usize, k: usize, nfs: usize) -> Option<Pivot> {
+    let best = (k..nfs).max_by(|&i, &j| a[i + i * f].abs().total_cmp(&a[j + j * f].abs()))?;
+    if a[best + best * f] != 0.0 {
+        return Some(Pivot::One(best));
+    }
+    for t in k..nfs {
+        for r in t + 1..nfs {
+            let art = at(a, f, r, t);
+            let det = a[t + t * f] * a[r + r * f] - art * art;
+            if det != 0.0 && det.is_finite() {
+                return Some(Pivot::Two(t, r));
+            }
+        }
+    }
+    None
+}
+
+/// Swaps rows and columns `p < q` of the symmetric front (lower storage).
+fn swap(a: &mut [f64], f: usize, rows: &mut [usize], p: usize, q: usize) {
+    if p == q {
+        return;
+    }
+    let (p, q) = (p.min(q), p.max(q));
+    rows.swap(p, q);
+    a.swap(p + p * f, q + q * f);
+    for j in 0..p {
+        a.swap(p + j * f, q + j * f);
+    }
+    for i in p + 1..q {
+        a.swap(i + p * f, q + i * f);
+    }
+    for i in q + 1..f {
+        a.swap(i + p * f, i + q * f);
+    }
+}
+
+/// Eliminates the 1×1 pivot at `k`: the trailing block loses `w wᵀ / d`
+/// and column `k` becomes `L`'s (`w / d`). (Updating only the fully summed
+/// columns at each pivot and the contribution block once, by all of the
+/// front's pivots together, took 10 % longer on the consistent gait at
+/// N_t = 64, whose fronts are small.)
+fn eliminate_one(a: &mut [f64], f: usize, k: usize) -> f64 {
+    let d = a[k + k * f];
+    for j in k + 1..f {
+        let (left, right) = a.split_at_mut(j * f);
+        let w = &left[k * f..k * f + f];
+        let s = w[j] / d;
+        if s == 0.0 {
+            continue;
+        }
+        let col = &mut right[..f];
+        for i in j..f {
+            col[i] -= w[i] * s;
+        }
+    }
+    for i in k + 1..f {
+        a[i + k * f] /= d;
+    }
+    d
+}
+
+/// Eliminates the 2×2 pivot at `k, k + 1` as [`eliminate_one`] does;
+/// returns its `(a, b, c)`.
+fn eliminate_two(a: &mut [f64], f: usize, k: usize) -> (f64, f64, f64) {
+    let (p, b, c) = (a[k + k * f], a[k + 1 + k * f], a[k + 1 + (k + 1) * f]);
+    let det = p * c - b * b;
+    for j in k + 2..f {
+        let (left, right) = a.split_at_mut(j * f);
+        let w1 = &left[k * f..k * f + f];
+        let w2 = &left[(k + 1) * f..(k + 1) * f + f];
+        let s1 = (w1[j] * c - w2[j] * b) / det;
+        let s2 = (w2[j] * p - w1[j] * b) / det;
+        if s1 == 0.0 && s2 == 0.0 {
+            continue;
+        }
+        let col = &mut right[..f];
+        for i in j..f {
+            col[i] -= w1[i] * s1 + w2[i] * s2;
+        }
+    }
+    for i in k + 2..f {
+        let (w1, w2) = (a[i + k * f], a[i + (k + 1) * f]);
+        a[i + k * f] = (w1 * c - w2 * b) / det;
+        a[i + (k + 1) * f] = (w2 * p - w1 * b) / det;
+    }
+    a[k + 1 + k * f] = 0.0;
+    (p, b, c)
+}
+
+fn count_pivot(inertia: &mut Inertia, lambda: f64) {
+    if lambda.abs() < TINY {
+        inertia.zero += 1;
+    }
+    if lambda > 0.0 {
+        inertia.positive += 1;
+    } else {
+        inertia.negative += 1;
+    }
+}
+
+impl MultifrontalLdl {
+    /// The numeric factorisation of `values` (pattern order).
+    fn factor_values(&mut self, values: &[f64]) -> Result<Inertia, FactorError> {
+        let mut inertia = Inertia::default();
+        let u = THRESHOLD;
+        let mut rows = Vec::new();
+        for s in 0..self.sn.len() {
+            let nfs = self.assemble(s, values, &mut rows);
+            let f = rows.len();
+            let root = self.sn.root[s];
+            let a = &mut self.front;
+            let mut fr = std::mem::take(&mut self.fronts[s]);
+            fr.d.clear();
+            fr.off.clear();
+            let (mut k, mut hint) = (0, 0);
+            while k < nfs {
+                let pivot = match choose(a, f, k, nfs, u, hint) {
+                    Some(p) => p,
+                    None if root => match fallback(a, f, k, nfs) {
+                        Some(p) => p,
+                        None => {
+                            self.fronts[s] = fr;
+                            return Err(FactorError::Singular(rows[k]));
+                        }
+                    },
+                    None => break,
+                };
+                match pivot {
+                    Pivot::One(t) => {
+                        hint = t + 1;
+                        swap(a, f, &mut rows, k, t);
+                        let d = eliminate_one(a, f, k);
+                        if !d.is_finite() {
+                            self.fronts[s] = fr;
+                            return Err(FactorError::Singular(rows[k]));
+                        }
+                        count_pivot(&mut inertia, d);
+                        fr.d.push(d);
+                        fr.off.push(0.0);
+                        k += 1;
+                    }
+                    Pivot::Two(t, r) => {
+                        hint = t.max(r) + 1;
+                        swap(a, f, &mut rows, k, t);
+                        let r = if r == k { t } else { r };
+                        swap(a, f, &mut rows, k + 1, r);
+                        let (p, b, c) = eliminate_two(a, f, k);
+                        let (mean, half) = ((p + c) / 2.0, ((p - c) / 2.0).hypot(b));
+                        if !(mean.is_finite() && half.is_finite()) {
+                            self.fronts[s] = fr;
+                            return Err(FactorError::Singular(rows[k]));
+                        }
+                        count_pivot(&mut inertia, mean + half);
+                        count_pivot(&mut inertia, mean - half);
+                        fr.d.extend([p, c]);
+                        fr.off.extend([b, 0.0]);
+                        k += 2;
+                    }
+                }
+            }
+            for &g in rows.iter() {
+                self.map[g] = NONE;
+            }
+            fr.nelim = k;
+            fr.rows.clear();
+            fr.rows.extend_from_slice(&rows);
+            fr.l.clear();
+            fr.l.extend_from_slice(&a[..k * f]);
+            self.fronts[s] = fr;
+            let cb = &mut self.contributions[s];
+            cb.delayed = nfs - k;
+            cb.rows.clear();
+            cb.offset = self.stack.len();
+            if !root {
+                let m = f - k;
+                cb.rows.extend_from_slice(&rows[k..]);
+                let at = cb.offset;
+                self.stack.resize(at + m * m, 0.0);
+                for b in 0..m {
+                    let from = k + (k + b) * f;
+                    self.stack[at + b + b * m..at + (b + 1) * m]
+                        .copy_from_slice(&a[from + b..from + m]);
+                }
+            }
+        }
+        Ok(inertia)
+    }
+}
+
+impl Factor for MultifrontalLdl {
+    fn name(&self) -> &'static str {
+        "multifrontal-ldl"
+    }
+
+    fn factor(&mut self, values: &[f64]) -> Result<Inertia, FactorError> {
+        self.factor_values(values)
+    }
+
+    fn solve(&self, rhs: &mut [f64]) {
+        let mut x = self.x.borrow_mut();
+        for (k, &i) in self.perm.iter().enumerate() {
+            x[k] = rhs[i];
+        }
+        for fr in &self.fronts {
+            let f = fr.rows.len();
+            for j in 0..fr.nelim {
+                let xj = x[fr.rows[j]];
+                if xj == 0.0 {
+                    continue;
+                }
+                let col = &fr.l[j * f..(j + 1) * f];
+                for i in j + 1..f {
+                    x[fr.rows[i]] -= col[i] * xj;
+                }
+            }
+        }
+        for fr in &self.fronts {
+            let mut j = 0;
+            while j < fr.nelim {
+                if fr.off[j] != 0.0 {
+                    let (p, b, c) = (fr.d[j], fr.off[j], fr.d[j + 1]);
+                    let det = p * c - b * b;
+                    let (g1, g2) = (fr.rows[j], fr.rows[j + 1]);
+                    let (y1, y2) = (x[g1], x[g2]);
+                    x[g1] = (c * y1 - b * y2) / det;
+                    x[g2] = (p * y2 - b * y1) / det;
+                    j += 2;
+                } else {
+                    x[fr.rows[j]] /= fr.d[j];
+                    j += 1;
+                }
+            }
+        }
+        for fr in self.fronts.iter().rev() {
+            let f = fr.rows.len();
+            for j in (0..fr.nelim).rev() {
+                let col = &fr.l[j * f..(j + 1) * f];
+                let mut acc = x[fr.rows[j]];
+                for i in j + 1..f {
+                    acc -= col[i] * x[fr.rows[i]];
+                }
+                x[fr.rows[j]] = acc;
+            }
+        }
+        for (k, &i) in self.perm.iter().enumerate() {
+            rhs[i] = x[k];
+        }
+    }
+
+    fn factor_nonzeros(&self) -> usize {
+        self.fronts
+            .iter()
+            .map(|fr| {
+                let (f, e) = (fr.rows.len(), fr.nelim);
+                e * f - e * (e + 1) / 2
+            })
+            .sum()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn postorder_lists_children_before_parents() {
+        // 0 → 2, 1 → 2, 2 → 4, 3 → 4; 5 alone.
+        let none = NONE;
+        let order = postorder(&[2, 2, 4, 4, none, none]);
+        assert_eq!(order, vec![0, 1, 2, 3, 4, 5]);
+        // 0 → 3, 2 → 1: the roots in increasing order, each after its subtree.
+        let order = postorder(&[3, none, 1, none]);
+        assert_eq!(order, vec![2, 1, 0, 3]);
+    }
+
+    #[test]
+    fn a_zero_diagonal_takes_a_two_by_two_pivot() {
+        // [[0, 1], [1, 0]]: no 1×1 pivot exists; the unpivoted LDLᵀ fails.
+        let pattern = Pattern::new(2, &[(1, 0)]).unwrap();
+        let mut f = MultifrontalLdl::new(&pattern);
+        let inertia = f.factor(&pattern.assemble(&[1.0])).unwrap();
+        assert_eq!(
+            (inertia.positive, inertia.negative, inertia.zero),
+            (1, 1, 0)
+        );
+        let mut x = [3.0, -2.0];
+        f.solve(&mut x);
+        assert_eq!(x, [-2.0, 3.0]);
+    }
+
+    #[test]
+    fn a_small_pivot_is_delayed_or_paired_not_taken() {
+        // [[1e-12, 1], [1, 1]]: a 1×1 pivot of 1e-12 would grow L to 1e12.
+        let pattern = Pattern::new(2, &[(0, 0), (1, 0), (1, 1)]).unwrap();
+        let values = pattern.assemble(&[1e-12, 1.0, 1.0]);
+        let mut f = MultifrontalLdl::new(&pattern);
+        let inertia = f.factor(&values).unwrap();
+        assert_eq!((inertia.positive, inertia.negative), (1, 1));
+        let largest = f
+            .fronts
+            .iter()
+            .flat_map(|fr| fr.l.iter())
+            .fold(0.0f64, |m, v| m.max(v.abs()));
+        assert!(
+            largest <= MultifrontalLdl::growth_bound(),
+            "largest entry of L {largest}"
+        );
+        let b = [1.0, 2.0];
+        let mut x = b;
+        f.solve(&mut x);
+        let r = [b[0] - 1e-12 * x[0] - x[1], b[1] - x[0] - x[1]];
+        assert!(r[0].abs() < 1e-15 && r[1].abs() < 1e-15, "{r:?}");
+    }
+
+    #[test]
+    fn relaxed_supernodes_merge_small_chains_only() {
+        assert!(relax(1, 0, 1));
+        assert!(relax(16, 19, 100));
+        assert!(!relax(16, 20, 100));
+        assert!(relax(48, 2, 100));
+        assert!(!relax(100, 2, 100));
+    }
+}
