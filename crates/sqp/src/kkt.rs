@@ -74,6 +74,8 @@ pub(crate) struct Kkt {
     /// The static regularisation of the primal diagonal: [`DELTA_PRIMAL`],
     /// or none for a factorisation that pivots.
     delta_primal: f64,
+    /// The factorisation in use.
+    pub kind: Kind,
 }
 
 impl Kkt {
@@ -178,6 +180,7 @@ impl Kkt {
             // 459 of 595).
             dual_reg: if kind.pivots() { 0.0 } else { DELTA_DUAL },
             delta_primal: if kind.pivots() { 0.0 } else { DELTA_PRIMAL },
+            kind,
             factorizations: 0,
         })
     }
@@ -275,6 +278,21 @@ impl Kkt {
         self.factor_time += spent;
         self.factorizations += 1;
         result
+    }
+
+    /// Replaces an unpivoted factorisation by the pivoting one
+    /// ([`Kind::Multifrontal`]) without static regularisation, for the rest
+    /// of the solve; false where it pivots already. The next
+    /// [`Kkt::factor`] factorises anew.
+    pub fn use_pivoting(&mut self) -> Result<bool, FactorError> {
+        if self.kind.pivots() {
+            return Ok(false);
+        }
+        self.factor = Kind::Multifrontal.factor(&self.pattern)?;
+        self.kind = Kind::Multifrontal;
+        self.delta_primal = 0.0;
+        self.dual_reg = 0.0;
+        Ok(true)
     }
 
     /// Raises [`Kkt::dual_reg`] 100-fold, up to [`DELTA_DUAL_MAX`];

@@ -34,7 +34,10 @@
 //!
 //! The KKT systems go through [`sparse::Factor`]: Debian's SuiteSparse LDL
 //! with the `suitesparse` feature, the pure-Rust LDLᵀ otherwise (native
-//! option `linear_solver`). Every factorisation is timed
+//! option `linear_solver`). Both are unpivoted; a step QP that fails on
+//! them is solved again on the pure-Rust pivoting factorisation
+//! ([`sparse::MultifrontalLdl`]), which the rest of the solve keeps (native
+//! option `pivot_on_failure`). Every factorisation is timed
 //! ([`Sqp::solve_detailed`]).
 //!
 //! ```
@@ -85,15 +88,18 @@ pub struct Detailed {
     pub qp_iterations: usize,
     /// Numeric factorisations.
     pub factorizations: usize,
-    /// The factorisation used (`"native-ldl"`, `"suitesparse-ldl"`).
+    /// The factorisation asked for (`"native-ldl"`, `"multifrontal-ldl"`,
+    /// `"suitesparse-ldl"`); the status message says where a failing QP
+    /// made the solve go on with the pivoting one.
     pub linear_solver: &'static str,
 }
 
 /// The common options mapped onto [`Settings`], then the native ones
 /// (`tol`, `acceptable_tol`, `constr_viol_tol`, `max_iter`, `qp_max_iter`,
-/// `print_level`, `linear_solver` = `native` | `suitesparse`, `qp_solver` =
-/// `ipm` | `clarabel`, `restoration_proximal`, `elastic` = `yes` | `no`, `active_set` = `yes` | `no`,
-/// `convex_hessian` = `yes` | `no`) on top.
+/// `print_level`, `linear_solver` = `native` | `multifrontal` |
+/// `suitesparse`, `qp_solver` = `ipm` | `clarabel`, `restoration_proximal`,
+/// `elastic` = `yes` | `no`, `active_set` = `yes` | `no`, `convex_hessian` =
+/// `yes` | `no`, `pivot_on_failure` = `yes` | `no`) on top.
 pub fn native_options(options: &Options) -> Result<Settings, OptionsError> {
     options.validate()?;
     if options.hessian == HessianMode::LimitedMemory {
@@ -144,6 +150,7 @@ pub fn native_options(options: &Options) -> Result<Settings, OptionsError> {
             "elastic" => s.elastic = yes_no(value)?,
             "active_set" => s.active_set = yes_no(value)?,
             "convex_hessian" => s.convex_hessian = yes_no(value)?,
+            "pivot_on_failure" => s.pivot_on_failure = yes_no(value)?,
             "qp_solver" => {
                 s.qp_solver = match value {
                     NativeValue::Str(t) if t == "ipm" => QpSolver::Ipm,
@@ -154,17 +161,17 @@ pub fn native_options(options: &Options) -> Result<Settings, OptionsError> {
             "linear_solver" => {
                 let text = match value {
                     NativeValue::Str(t) => t.as_str(),
-                    _ => return Err(bad("expected native or suitesparse")),
+                    _ => return Err(bad("expected native, multifrontal or suitesparse")),
                 };
                 s.linear_solver = match Kind::parse(text) {
                     Some(k) if Kind::available().contains(&k) => k,
                     Some(_) => return Err(bad("this build has no SuiteSparse (the `suitesparse` feature)")),
-                    None => return Err(bad("expected native or suitesparse")),
+                    None => return Err(bad("expected native, multifrontal or suitesparse")),
                 };
             }
             _ => {
                 return Err(bad(
-                    "unknown sqp option (known: tol, acceptable_tol, constr_viol_tol, max_iter, qp_max_iter, print_level, linear_solver, qp_solver, restoration_proximal, elastic, active_set, convex_hessian)",
+                    "unknown sqp option (known: tol, acceptable_tol, constr_viol_tol, max_iter, qp_max_iter, print_level, linear_solver, qp_solver, restoration_proximal, elastic, active_set, convex_hessian, pivot_on_failure)",
                 ))
             }
         }
@@ -219,7 +226,13 @@ impl Sqp {
                 kind: kind_of(out.exit),
                 raw_code: out.exit.code(),
                 raw_name: out.exit.name().into(),
-                message: out.message,
+                message: match out.pivoting_from {
+                    Some(k) => format!(
+                        "{} (pivoting factorisation from iteration {k})",
+                        out.message
+                    ),
+                    None => out.message,
+                },
             },
             x: out.x,
             lambda: out.lambda,
@@ -257,9 +270,9 @@ impl Solver for Sqp {
     fn availability(&self) -> Availability {
         let linear = match Kind::default_available() {
             Kind::SuiteSparse => {
-                "SuiteSparse LDL 2.2 + AMD 2.4 (libsuitesparse-dev; linear_solver=native: pure-Rust LDLᵀ + AMD)"
+                "SuiteSparse LDL 2.2 + AMD 2.4 (libsuitesparse-dev; linear_solver=native: pure-Rust LDLᵀ + AMD; the pivoting multifrontal LDLᵀ after a failed QP)"
             }
-            Kind::Native => "pure-Rust LDLᵀ + AMD",
+            Kind::Native => "pure-Rust LDLᵀ + AMD (the pivoting multifrontal LDLᵀ after a failed QP)",
             Kind::Multifrontal => "pure-Rust multifrontal LDLᵀ (1×1/2×2 pivots) + AMD",
         };
         Availability::Available {

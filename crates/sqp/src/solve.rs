@@ -74,6 +74,10 @@ pub struct Settings {
     /// limit; the sagittal arm's α_cc at N_t = 32 in 116 iterations
     /// against 13; see vendor-notes.md).
     pub convex_hessian: bool,
+    /// A step QP that fails on an unpivoted factorisation is solved again
+    /// on the pivoting one ([`sparse::Kind::Multifrontal`]), which the
+    /// rest of the solve keeps ([`crate::kkt::Kkt::use_pivoting`]).
+    pub pivot_on_failure: bool,
 }
 
 /// The iteration limit of the step QPs at infeasible points until one has
@@ -171,6 +175,7 @@ impl Default for Settings {
             elastic: false,
             active_set: true,
             convex_hessian: false,
+            pivot_on_failure: true,
         }
     }
 }
@@ -251,6 +256,9 @@ pub(crate) struct Outcome {
     pub factor_time: Duration,
     pub qp_iterations: usize,
     pub factorizations: usize,
+    /// The SQP iteration from which the KKT systems were factorised with
+    /// pivoting (see [`Settings::pivot_on_failure`]).
+    pub pivoting_from: Option<usize>,
 }
 
 /// The largest violation of `lo ≤ v ≤ up` and the ℓ1 sum of violations.
@@ -360,6 +368,7 @@ pub(crate) fn solve(
         factor_time: Duration::ZERO,
         qp_iterations: 0,
         factorizations: 0,
+        pivoting_from: None,
     };
     let start_norm = inf_norm(&x0);
     // Every exit but success. A panic in the model (caught by the evaluator)
@@ -674,6 +683,36 @@ pub(crate) fn solve(
                 },
             );
             outcome.qp_iterations += qp.iterations;
+            // A step QP that fails on the unpivoted factorisation with its
+            // whole iteration budget is solved again on the pivoting one,
+            // which the rest of the solve keeps.
+            let full_budget = solved_one || viol_l1 <= theta_floor;
+            if qp.failure.is_some() && full_budget && settings.pivot_on_failure {
+                match kkt.use_pivoting() {
+                    Ok(true) => {
+                        if settings.print_level > 0 {
+                            println!(
+                                "     step QP failed ({}): the KKT systems are factorised with pivoting from here on",
+                                qp.failure.as_deref().unwrap_or_default()
+                            );
+                        }
+                        outcome.pivoting_from = Some(iteration);
+                        let (retry, retry_set) = solve_qp(
+                            settings,
+                            "pivoted step",
+                            &mut kkt,
+                            &problem,
+                            qp_tol,
+                            guess.as_ref(),
+                            settings.qp_max_iter,
+                        );
+                        outcome.qp_iterations += retry.iterations;
+                        (qp, qp_set) = (retry, retry_set);
+                    }
+                    Ok(false) => {}
+                    Err(e) => fail!(Exit::QpFailed, format!("the pivoting factorisation: {e}")),
+                }
+            }
             // At a feasible point d = 0 meets the linearisation, so a step QP
             // that fails there fails numerically. On weightlifting α_cc the
             // failing QPs' solves had componentwise backward errors of 3e-5
