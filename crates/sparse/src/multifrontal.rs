@@ -248,6 +248,10 @@ pub struct MultifrontalLdl {
     local: Vec<usize>,
     front: Vec<f64>,
     x: std::cell::RefCell<Vec<f64>>,
+    /// The symmetric scaling `S` (permuted order): `S K S` is factorised.
+    scale: Vec<f64>,
+    scaled: Vec<f64>,
+    big: Vec<f64>,
 }
 
 impl MultifrontalLdl {
@@ -270,6 +274,9 @@ impl MultifrontalLdl {
 
             front: Vec::new(),
             x: std::cell::RefCell::new(vec![0.0; n]),
+            scale: vec![1.0; n],
+            scaled: Vec::new(),
+            big: vec![0.0; n],
         }
     }
 
@@ -561,6 +568,43 @@ fn count_pivot(inertia: &mut Inertia, lambda: f64) {
 }
 
 impl MultifrontalLdl {
+    /// One pass of symmetric Ruiz scaling: `scale_j = 1 / √(max_i |a_ij|)`,
+    /// and `scaled` gets `S K S`'s values (pattern order). Unscaled, the
+    /// pivot tests compared entries of 1e13 (variables pinned to their
+    /// bounds) with ones of 1: a dual row paired with such a variable fails
+    /// the 2×2 test, and its delays ran up the chain of fronts towards the
+    /// root (the consistent gait at N_t = 512: fronts of 150 rows, 120 of
+    /// them delayed pivots, and 85.6 s of factorisation; scaled, fronts of
+    /// at most 55 rows and 22.4 s). Three passes delayed about as many
+    /// pivots as one (1 840 against 1 960 per factorisation at N_t = 256,
+    /// 3 360 unscaled) and took longer.
+    fn equilibrate(&mut self, values: &[f64]) {
+        let n = self.perm.len();
+        self.big.fill(0.0);
+        for j in 0..n {
+            for q in self.lower_start[j]..self.lower_start[j + 1] {
+                let (i, v) = (self.lower_rows[q], values[self.lower_source[q]].abs());
+                self.big[i] = self.big[i].max(v);
+                self.big[j] = self.big[j].max(v);
+            }
+        }
+        for (s, &b) in self.scale.iter_mut().zip(&self.big) {
+            *s = if b > 0.0 && b.is_finite() {
+                1.0 / b.sqrt()
+            } else {
+                1.0
+            };
+        }
+        self.scaled.clear();
+        self.scaled.resize(values.len(), 0.0);
+        for j in 0..n {
+            for q in self.lower_start[j]..self.lower_start[j + 1] {
+                let (i, p) = (self.lower_rows[q], self.lower_source[q]);
+                self.scaled[p] = values[p] * self.scale[i] * self.scale[j];
+            }
+        }
+    }
+
     /// The numeric factorisation of `values` (pattern order).
     fn factor_values(&mut self, values: &[f64]) -> Result<Inertia, FactorError> {
         let mut inertia = Inertia::default();
@@ -655,13 +699,17 @@ impl Factor for MultifrontalLdl {
     }
 
     fn factor(&mut self, values: &[f64]) -> Result<Inertia, FactorError> {
-        self.factor_values(values)
+        self.equilibrate(values);
+        let scaled = std::mem::take(&mut self.scaled);
+        let result = self.factor_values(&scaled);
+        self.scaled = scaled;
+        result
     }
 
     fn solve(&self, rhs: &mut [f64]) {
         let mut x = self.x.borrow_mut();
         for (k, &i) in self.perm.iter().enumerate() {
-            x[k] = rhs[i];
+            x[k] = rhs[i] * self.scale[k];
         }
         for fr in &self.fronts {
             let f = fr.rows.len();
@@ -705,7 +753,7 @@ impl Factor for MultifrontalLdl {
             }
         }
         for (k, &i) in self.perm.iter().enumerate() {
-            rhs[i] = x[k];
+            rhs[i] = x[k] * self.scale[k];
         }
     }
 
