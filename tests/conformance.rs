@@ -77,7 +77,7 @@ const FINDINGS: &[(&str, &str, &str, Finding, &str)] = &[
         "cc",
         "sqp",
         Finding::OtherObjective,
-        "another local optimum, 22% above Ipopt's (3.076 vs 2.512), after 161 iterations, on the pivoting factorisation from iteration 53 (before a failed step QP switched to it: 2.723 after 161; before stalled QPs were ended: 2.095 after 167; before the GMRES refinement: 0.654 after 322)",
+        "another local optimum, 22% above Ipopt's (3.076 vs 2.512), after 156 iterations, on the pivoting factorisation from iteration 53 (before a failed step QP switched to it: 2.723 after 161; before stalled QPs were ended: 2.095 after 167; before the GMRES refinement: 0.654 after 322)",
     ),
 ];
 
