@@ -19,8 +19,14 @@
 //! Implementations ([`Kind`]):
 //! - [`Kind::Native`]: pure Rust, an up-looking LDLᵀ that stops at an
 //!   exactly zero pivot and counts pivots below 1e-13 as zero in the inertia;
+//! - [`Kind::Multifrontal`]: pure Rust, a multifrontal LDLᵀ of `S K S` (one
+//!   pass of symmetric scaling) with threshold pivoting, so `P` also holds
+//!   its pivots' order and `D` has 1×1 and 2×2 blocks (the inertia from
+//!   their eigenvalues); it needs no quasi-definite matrix, only a
+//!   non-singular one;
 //! - [`Kind::SuiteSparse`] (feature `suitesparse`): Debian's SuiteSparse LDL
-//!   and AMD, the same algorithm in C, which stops at an exactly zero pivot.
+//!   and AMD, the same algorithm as the native one in C, which stops at an
+//!   exactly zero pivot.
 //!
 //! ```
 //! use sparse::{Kind, Pattern};
@@ -80,7 +86,7 @@ pub enum FactorError {
 
 /// A numeric LDLᵀ factorisation over one fixed [`Pattern`].
 pub trait Factor: Send {
-    /// Short name (`"native-ldl"`, `"suitesparse-ldl"`).
+    /// Short name (`"native-ldl"`, `"multifrontal-ldl"`, `"suitesparse-ldl"`).
     fn name(&self) -> &'static str;
     /// Factorises the matrix whose values are `values` (in [`Pattern`]
     /// order, see [`Pattern::assemble`]).
@@ -121,7 +127,7 @@ impl Kind {
         kinds
     }
 
-    /// Stable name (`"native"`, `"suitesparse"`).
+    /// Stable name (`"native"`, `"multifrontal"`, `"suitesparse"`).
     pub fn as_str(self) -> &'static str {
         match self {
             Kind::Native => "native",

@@ -21,8 +21,11 @@
 //! `1/u` per elimination, which the unpivoted LDLᵀ cannot: it needs every
 //! leading pivot non-zero, and the KKT matrices of late QPs are not
 //! quasi-definite (see vendor-notes.md). So this one needs no static
-//! regularisation, and zero diagonals (equality rows) are no obstacle. The
-//! inertia is counted from the blocks of `D` (Sylvester's law).
+//! regularisation for a non-singular matrix, and zero diagonals (equality
+//! rows) are no obstacle; a singular one is an error. A root front that
+//! has no pivot passing the test takes the least growing one, so growth is
+//! bounded by `1/u` everywhere but there. The inertia is counted from the
+//! blocks of `D` (Sylvester's law).
 
 use crate::ldl::{amd_order, symbolic};
 use crate::pattern::{Pattern, Permuted};
@@ -43,14 +46,15 @@ const NONE: usize = usize::MAX;
 
 /// Whether the chain's next column joins a supernode of `ncols` columns
 /// (after joining) whose dense trapezoid would hold `zeros` explicit zeros
-/// out of `area` entries. CHOLMOD's rule with a quarter of its zeros:
+/// out of `area` entries. CHOLMOD's rule with a quarter of its zeros and
+/// without its "4 columns always":
 /// CHOLMOD's own (4 columns always, 80 % zeros up to 16, 10 % up to 48,
 /// then 5 %) factorised the consistent gait's KKT matrices at N_t = 64 in
 /// 1.70 s, this one in 1.41 s, and single columns in 3.90 s, with six
 /// times the delayed pivots.
 fn relax(ncols: usize, zeros: usize, area: usize) -> bool {
     let z = zeros as f64 / area.max(1) as f64;
-    ncols <= 1 || (ncols <= 16 && z < 0.2) || (ncols <= 48 && z < 0.025) || z < 0.0125
+    (ncols <= 16 && z < 0.2) || (ncols <= 48 && z < 0.025) || z < 0.0125
 }
 
 /// The supernodal structure of one pattern.
@@ -252,6 +256,8 @@ pub struct MultifrontalLdl {
     scale: Vec<f64>,
     scaled: Vec<f64>,
     big: Vec<f64>,
+    /// Whether the last factorisation failed (its work arrays need a reset).
+    failed: bool,
 }
 
 impl MultifrontalLdl {
@@ -277,6 +283,7 @@ impl MultifrontalLdl {
             scale: vec![1.0; n],
             scaled: Vec::new(),
             big: vec![0.0; n],
+            failed: false,
         }
     }
 
@@ -465,11 +472,14 @@ fn choose(a: &[f64], f: usize, k: usize, nfs: usize, u: f64, hint: usize) -> Opt
     None
 }
 
-/// A root front's last resort: the largest diagonal, or else any 2×2 block
-/// with a non-zero determinant.
+/// A root front's last resort, where no pivot passes the threshold: the
+/// 1×1 pivot with the largest ratio `|a_tt| / γ_t` (the least growth), or
+/// where every diagonal is zero any 2×2 block with a non-zero determinant.
+/// Growth at a root is then bounded only by that ratio.
 fn fallback(a: &[f64], f: usize, k: usize, nfs: usize) -> Option<Pivot> {
-    let best = (k..nfs).max_by(|&i, &j| a[i + i * f].abs().total_cmp(&a[j + j * f].abs()))?;
-    if a[best + best * f] != 0.0 {
+    let ratio = |t: usize| a[t + t * f].abs() / column_max(a, f, k, t, NONE).max(f64::MIN_POSITIVE);
+    let best = (k..nfs).max_by(|&i, &j| ratio(i).total_cmp(&ratio(j)))?;
+    if a[best + best * f] != 0.0 && a[best + best * f].is_finite() {
         return Some(Pivot::One(best));
     }
     for t in k..nfs {
@@ -607,6 +617,17 @@ impl MultifrontalLdl {
 
     /// The numeric factorisation of `values` (pattern order).
     fn factor_values(&mut self, values: &[f64]) -> Result<Inertia, FactorError> {
+        if self.failed {
+            // A failed factorisation left its front's rows mapped, blocks on
+            // the stack and fronts half written: start clean.
+            self.map.fill(NONE);
+            self.stack.clear();
+            for fr in &mut self.fronts {
+                fr.nelim = 0;
+                fr.rows.clear();
+            }
+            self.failed = false;
+        }
         let mut inertia = Inertia::default();
         let u = THRESHOLD;
         let mut rows = Vec::new();
@@ -626,6 +647,7 @@ impl MultifrontalLdl {
                         Some(p) => p,
                         None => {
                             self.fronts[s] = fr;
+                            self.failed = true;
                             return Err(FactorError::Singular(rows[k]));
                         }
                     },
@@ -638,6 +660,7 @@ impl MultifrontalLdl {
                         let d = eliminate_one(a, f, k);
                         if !d.is_finite() {
                             self.fronts[s] = fr;
+                            self.failed = true;
                             return Err(FactorError::Singular(rows[k]));
                         }
                         count_pivot(&mut inertia, d);
@@ -651,13 +674,22 @@ impl MultifrontalLdl {
                         let r = if r == k { t } else { r };
                         swap(a, f, &mut rows, k + 1, r);
                         let (p, b, c) = eliminate_two(a, f, k);
+                        // The eigenvalues' signs from the determinant, the
+                        // smaller one as det / larger (no cancellation).
                         let (mean, half) = ((p + c) / 2.0, ((p - c) / 2.0).hypot(b));
-                        if !(mean.is_finite() && half.is_finite()) {
+                        let large = if mean >= 0.0 {
+                            mean + half
+                        } else {
+                            mean - half
+                        };
+                        let small = (p * c - b * b) / large;
+                        if !(large.is_finite() && small.is_finite()) {
                             self.fronts[s] = fr;
+                            self.failed = true;
                             return Err(FactorError::Singular(rows[k]));
                         }
-                        count_pivot(&mut inertia, mean + half);
-                        count_pivot(&mut inertia, mean - half);
+                        count_pivot(&mut inertia, large);
+                        count_pivot(&mut inertia, small);
                         fr.d.extend([p, c]);
                         fr.off.extend([b, 0.0]);
                         k += 2;
@@ -824,7 +856,8 @@ mod tests {
 
     #[test]
     fn relaxed_supernodes_merge_small_chains_only() {
-        assert!(relax(1, 0, 1));
+        assert!(relax(2, 0, 3));
+        assert!(!relax(2, 1, 4));
         assert!(relax(16, 19, 100));
         assert!(!relax(16, 20, 100));
         assert!(relax(48, 2, 100));

@@ -9,7 +9,9 @@
 //! both diagonals), its values rebuilt from the base `[B  Jᵀ; J  0]` for
 //! every diagonal the interior-point QP asks for. Fixed variables (`x_L =
 //! x_U`) are decoupled: their rows and columns are zero but for a unit
-//! diagonal, so their step is exactly zero.
+//! diagonal, so their step is exactly zero. The static regularisation
+//! (`δ_p`, and `δ_d` added to `D`) is for the unpivoted factorisations; a
+//! pivoting one goes without, unless a matrix is singular.
 
 use std::time::{Duration, Instant};
 
@@ -62,9 +64,9 @@ pub(crate) struct Kkt {
     /// Scratch vectors of the refinement, kept between solves.
     refinement: sparse::Refinement,
     pub factorizations: usize,
-    /// The static regularisation of the dual diagonal: [`DELTA_DUAL`]
-    /// until the SQP raises it (a step QP that fails numerically). The
-    /// factorisation is unpivoted, and a dual pivot of 1e-10 under rows of
+    /// The static regularisation of the dual diagonal: [`DELTA_DUAL`] (0
+    /// for a pivoting factorisation) until the SQP raises it (a step QP
+    /// that fails numerically). Unpivoted, a dual pivot of 1e-10 under rows of
     /// scaled norm up to 100 can grow its entries beyond what refinement
     /// recovers; a larger one keeps it stable but leaves δ·λ in the rows
     /// that refinement must remove, slowly where the rows are nearly
@@ -272,11 +274,24 @@ impl Kkt {
             self.work[self.pattern.diagonal(self.n + i)] -= self.dual_reg;
         }
         let start = Instant::now();
-        let result = self.factor.factor(&self.work);
+        let mut result = self.factor.factor(&self.work);
+        self.factorizations += 1;
+        // Without regularisation a pivoting factorisation stops at a
+        // singular matrix (dependent rows on a face, say); such a matrix is
+        // factorised again with the unpivoted one's static regularisation.
+        if result.is_err() && self.delta_primal == 0.0 && self.dual_reg == 0.0 {
+            for j in (0..self.n).filter(|&j| !self.fixed[j]) {
+                self.work[self.pattern.diagonal(j)] += DELTA_PRIMAL;
+            }
+            for i in 0..self.m {
+                self.work[self.pattern.diagonal(self.n + i)] -= DELTA_DUAL;
+            }
+            result = self.factor.factor(&self.work);
+            self.factorizations += 1;
+        }
         let spent = start.elapsed();
         self.time += spent;
         self.factor_time += spent;
-        self.factorizations += 1;
         result
     }
 
@@ -295,8 +310,8 @@ impl Kkt {
         Ok(true)
     }
 
-    /// Raises [`Kkt::dual_reg`] 100-fold, up to [`DELTA_DUAL_MAX`];
-    /// false where it is there already.
+    /// Raises [`Kkt::dual_reg`] 100-fold (from zero, to [`DELTA_DUAL`]), up
+    /// to [`DELTA_DUAL_MAX`]; false where it is there already.
     pub fn raise_dual_reg(&mut self) -> bool {
         if self.dual_reg >= DELTA_DUAL_MAX {
             return false;

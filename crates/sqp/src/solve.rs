@@ -717,7 +717,8 @@ pub(crate) fn solve(
             // that fails there fails numerically. On weightlifting α_cc the
             // failing QPs' solves had componentwise backward errors of 3e-5
             // to 2e-4 from the second iteration on: the unpivoted
-            // factorisation had lost its accuracy. Such a QP is
+            // factorisation had lost its accuracy. Such a QP (which the
+            // pivoting factorisation, above, could not solve either) is
             // solved again with 100 times the dual regularisation, which is
             // kept for the rest of the solve. If no retry is solved, the
             // first QP's failure stands and the regularisation is restored.
