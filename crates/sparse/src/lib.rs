@@ -53,7 +53,7 @@ mod refinement;
 mod suitesparse;
 
 pub use ldl::NativeLdl;
-pub use multifrontal::{MultifrontalLdl, THRESHOLD};
+pub use multifrontal::MultifrontalLdl;
 pub use pattern::Pattern;
 pub use refinement::Refinement;
 #[cfg(feature = "suitesparse")]

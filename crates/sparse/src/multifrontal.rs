@@ -287,16 +287,6 @@ impl MultifrontalLdl {
         }
     }
 
-    /// The largest pivots' growth bound `1/u` this factorisation keeps.
-    pub fn growth_bound() -> f64 {
-        1.0 / THRESHOLD
-    }
-
-    /// Supernodes of the symbolic analysis (for tests and reports).
-    pub fn supernodes(&self) -> usize {
-        self.sn.len()
-    }
-
     /// Pivots delayed at the last factorisation, summed over the fronts
     /// (a pivot delayed twice counts twice).
     pub fn delayed(&self) -> usize {
@@ -516,8 +506,9 @@ fn swap(a: &mut [f64], f: usize, rows: &mut [usize], p: usize, q: usize) {
 /// Eliminates the 1×1 pivot at `k`: the trailing block loses `w wᵀ / d`
 /// and column `k` becomes `L`'s (`w / d`). (Updating only the fully summed
 /// columns at each pivot and the contribution block once, by all of the
-/// front's pivots together, took 10 % longer on the consistent gait at
-/// N_t = 64, whose fronts are small.)
+/// front's pivots together, was no faster on the consistent gait at
+/// N_t = 64, whose fronts are small: 1.31–1.45 s of factorisation in four
+/// runs against 1.17–1.61 s in four.)
 fn eliminate_one(a: &mut [f64], f: usize, k: usize) -> f64 {
     let d = a[k + k * f];
     for j in k + 1..f {
@@ -832,9 +823,10 @@ mod tests {
 
     #[test]
     fn a_small_pivot_is_delayed_or_paired_not_taken() {
-        // [[1e-12, 1], [1, 1]]: a 1×1 pivot of 1e-12 would grow L to 1e12.
+        // [[1e-12, 1], [1, 1e-12]]: whichever comes first, a 1×1 pivot of
+        // 1e-12 would grow L to 1e12; only the 2×2 block passes.
         let pattern = Pattern::new(2, &[(0, 0), (1, 0), (1, 1)]).unwrap();
-        let values = pattern.assemble(&[1e-12, 1.0, 1.0]);
+        let values = pattern.assemble(&[1e-12, 1.0, 1e-12]);
         let mut f = MultifrontalLdl::new(&pattern);
         let inertia = f.factor(&values).unwrap();
         assert_eq!((inertia.positive, inertia.negative), (1, 1));
@@ -843,14 +835,11 @@ mod tests {
             .iter()
             .flat_map(|fr| fr.l.iter())
             .fold(0.0f64, |m, v| m.max(v.abs()));
-        assert!(
-            largest <= MultifrontalLdl::growth_bound(),
-            "largest entry of L {largest}"
-        );
+        assert!(largest <= 1.0 / THRESHOLD, "largest entry of L {largest}");
         let b = [1.0, 2.0];
         let mut x = b;
         f.solve(&mut x);
-        let r = [b[0] - 1e-12 * x[0] - x[1], b[1] - x[0] - x[1]];
+        let r = [b[0] - 1e-12 * x[0] - x[1], b[1] - x[0] - 1e-12 * x[1]];
         assert!(r[0].abs() < 1e-15 && r[1].abs() < 1e-15, "{r:?}");
     }
 

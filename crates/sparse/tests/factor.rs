@@ -95,11 +95,7 @@ fn every_implementation_solves_quasi_definite_systems() {
             let expected = dense_solve(dense(n + m, &t, &v), b.clone());
             let mut x = b.clone();
             f.solve(&mut x);
-            let err = x
-                .iter()
-                .zip(&expected)
-                .map(|(a, e)| (a - e).abs())
-                .fold(0.0, f64::max);
+            let err = max_difference(&x, &expected);
             assert!(err < 1e-10, "{kind:?} n={n} m={m}: error {err}");
             assert!(f.factor_nonzeros() >= t.len() - (n + m), "{kind:?}");
         }
@@ -148,11 +144,7 @@ fn implementations_agree_on_the_same_system() {
         })
         .collect();
     for s in &solutions[1..] {
-        let diff = s
-            .iter()
-            .zip(&solutions[0])
-            .map(|(a, b)| (a - b).abs())
-            .fold(0.0, f64::max);
+        let diff = max_difference(s, &solutions[0]);
         assert!(diff < 1e-8, "implementations differ by {diff}");
     }
 }
@@ -277,26 +269,22 @@ fn refinement_stops_at_its_target() {
     }
 }
 
-/// `b` minus `K x` for the symmetric matrix of the triplets, as a max norm
-/// relative to `|K| |x| + |b|` (the componentwise backward error).
-fn backward_error(n: usize, t: &[(usize, usize)], v: &[f64], x: &[f64], b: &[f64]) -> f64 {
-    let (mut r, mut scale) = (b.to_vec(), b.iter().map(|b| b.abs()).collect::<Vec<_>>());
-    for (&(i, j), &a) in t.iter().zip(v) {
-        r[i] -= a * x[j];
-        scale[i] += (a * x[j]).abs();
-        if i != j {
-            r[j] -= a * x[i];
-            scale[j] += (a * x[i]).abs();
-        }
-    }
-    (0..n)
-        .map(|i| {
-            if scale[i] > 0.0 {
-                r[i].abs() / scale[i]
-            } else {
-                0.0
-            }
-        })
+/// The componentwise backward error `max_i |b − K x|_i / (|K| |x| + |b|)_i`
+/// of `x` for the matrix with these values (pattern order).
+fn backward_error(pattern: &Pattern, values: &[f64], x: &[f64], b: &[f64]) -> f64 {
+    let (mut r, mut scale) = (vec![0.0; b.len()], vec![0.0; b.len()]);
+    pattern.residual_and_scale(values, x, b, &mut r, &mut scale);
+    r.iter()
+        .zip(&scale)
+        .map(|(r, s)| if *s > 0.0 { r.abs() / s } else { 0.0 })
+        .fold(0.0, f64::max)
+}
+
+/// `max_i |a_i − b_i|`.
+fn max_difference(a: &[f64], b: &[f64]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(a, b)| (a - b).abs())
         .fold(0.0, f64::max)
 }
 
@@ -319,15 +307,11 @@ fn the_pivoting_factorisation_solves_saddle_points_with_a_zero_block() {
         let b: Vec<f64> = (0..n + m).map(|_| rng.next()).collect();
         let mut x = b.clone();
         f.solve(&mut x);
-        let error = backward_error(n + m, &t, &v, &x, &b);
+        let error = backward_error(&pattern, &values, &x, &b);
         assert!(error < 1e-12, "n={n}: backward error {error}");
         if n < 100 {
             let expected = dense_solve(dense(n + m, &t, &v), b.clone());
-            let err = x
-                .iter()
-                .zip(&expected)
-                .map(|(a, e)| (a - e).abs())
-                .fold(0.0, f64::max);
+            let err = max_difference(&x, &expected);
             assert!(err < 1e-10, "n={n}: error {err}");
         }
     }
@@ -357,7 +341,7 @@ fn the_pivoting_factorisation_keeps_its_accuracy_where_pivots_would_grow() {
         f.factor(&values).unwrap();
         let mut x = b.clone();
         f.solve(&mut x);
-        backward_error(n, &t, &v, &x, &b)
+        backward_error(&pattern, &values, &x, &b)
     };
     let pivoted = solve(Kind::Multifrontal.factor(&pattern).unwrap());
     let unpivoted = solve(Kind::Native.factor(&pattern).unwrap());
@@ -401,7 +385,8 @@ fn a_front_delays_a_pivot_it_cannot_take_to_its_parent() {
             v[k] = 0.0;
         }
     }
-    let inertia = f.factor(&pattern.assemble(&v)).unwrap();
+    let values = pattern.assemble(&v);
+    let inertia = f.factor(&values).unwrap();
     assert_eq!(
         (inertia.positive, inertia.negative, inertia.zero),
         (n, m, 0)
@@ -410,7 +395,7 @@ fn a_front_delays_a_pivot_it_cannot_take_to_its_parent() {
     let b: Vec<f64> = (0..n + m).map(|i| (i as f64).sin()).collect();
     let mut x = b.clone();
     f.solve(&mut x);
-    let error = backward_error(n + m, &t, &v, &x, &b);
+    let error = backward_error(&pattern, &values, &x, &b);
     assert!(error < 1e-14, "backward error {error}");
 }
 

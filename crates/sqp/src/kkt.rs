@@ -73,11 +73,9 @@ pub(crate) struct Kkt {
     /// dependent (so it is not the default: with 1e-8 from the start the
     /// gait failed and 20 of the 22 thesis cases converged).
     pub dual_reg: f64,
-    /// The static regularisation of the primal diagonal: [`DELTA_PRIMAL`],
-    /// or none for a factorisation that pivots.
-    delta_primal: f64,
-    /// The factorisation in use.
-    pub kind: Kind,
+    /// The factorisation in use; a pivoting one goes without the static
+    /// regularisation [`DELTA_PRIMAL`].
+    kind: Kind,
 }
 
 impl Kkt {
@@ -181,7 +179,6 @@ impl Kkt {
             // N_t = 256, in none of 644 (the unpivoted LDLᵀ, regularised:
             // 459 of 595).
             dual_reg: if kind.pivots() { 0.0 } else { DELTA_DUAL },
-            delta_primal: if kind.pivots() { 0.0 } else { DELTA_PRIMAL },
             kind,
             factorizations: 0,
         })
@@ -265,9 +262,14 @@ impl Kkt {
             self.exact[self.pattern.diagonal(self.n + i)] = -dual[i];
         }
         self.work.copy_from_slice(&self.exact);
+        let delta_primal = if self.kind.pivots() {
+            0.0
+        } else {
+            DELTA_PRIMAL
+        };
         for j in 0..self.n {
             if !self.fixed[j] {
-                self.work[self.pattern.diagonal(j)] += self.delta_primal;
+                self.work[self.pattern.diagonal(j)] += delta_primal;
             }
         }
         for i in 0..self.m {
@@ -279,7 +281,7 @@ impl Kkt {
         // Without regularisation a pivoting factorisation stops at a
         // singular matrix (dependent rows on a face, say); such a matrix is
         // factorised again with the unpivoted one's static regularisation.
-        if result.is_err() && self.delta_primal == 0.0 && self.dual_reg == 0.0 {
+        if result.is_err() && self.kind.pivots() && self.dual_reg == 0.0 {
             for j in (0..self.n).filter(|&j| !self.fixed[j]) {
                 self.work[self.pattern.diagonal(j)] += DELTA_PRIMAL;
             }
@@ -305,7 +307,6 @@ impl Kkt {
         }
         self.factor = Kind::Multifrontal.factor(&self.pattern)?;
         self.kind = Kind::Multifrontal;
-        self.delta_primal = 0.0;
         self.dual_reg = 0.0;
         Ok(true)
     }
