@@ -110,6 +110,59 @@ fn interior(v: f64, lo: f64, up: f64) -> f64 {
     v.max(lo + push).min(up - push)
 }
 
+/// The widest box [`centre_narrow`] centres a variable in: one that
+/// [`interior`] cannot push [`PUSH_MAX`] from both of its bounds.
+const NARROW: f64 = 2.0 * PUSH_MAX;
+
+/// Moves each variable whose box is at most [`NARROW`] wide to the box's
+/// centre and raises both its multipliers by `2 μ₀ / gap` (`μ₀` the
+/// starting point's average product): its products are then at least `μ₀`
+/// and its dual residual is unchanged. Pushed a tenth of the box from one
+/// edge with multipliers balanced for the others, such a variable (the
+/// slack of the gait's ±1e-5 m toe band) was centred by a Newton step of
+/// about 1e5 times its box, and its fraction to the boundary held the
+/// first 10 steps of every step QP below α = 0.1 (α = 1.6e-6 at the first;
+/// the consistent gait at N_t = 32 to 512, whose step QPs took 18
+/// iterations at N_t = 32 and 38 at 512). Centred, the consistent gait at
+/// N_t = 32, 128 and 512 took 138, 647 and 1 268 factorisations instead of
+/// 281, 862 and 1 132 (27 SQP iterations at 512 instead of 19), the thesis
+/// gait 709 instead of 834, and the other 20 thesis cases were unchanged
+/// (`bench --backend ipopt,sqp`, with `--grid`).
+fn centre_narrow(
+    y: &mut [f64],
+    zl: &mut [f64],
+    zu: &mut [f64],
+    lo: &[f64],
+    up: &[f64],
+    has_lo: &[bool],
+    has_up: &[bool],
+) {
+    let (mut products, mut count) = (0.0, 0usize);
+    for j in 0..y.len() {
+        if has_lo[j] {
+            products += (y[j] - lo[j]) * zl[j];
+            count += 1;
+        }
+        if has_up[j] {
+            products += (up[j] - y[j]) * zu[j];
+            count += 1;
+        }
+    }
+    let mu0 = if count > 0 {
+        products / count as f64
+    } else {
+        return;
+    };
+    for j in 0..y.len() {
+        let gap = up[j] - lo[j];
+        if has_lo[j] && has_up[j] && gap > 0.0 && gap <= NARROW {
+            y[j] = 0.5 * (lo[j] + up[j]);
+            zl[j] += 2.0 * mu0 / gap;
+            zu[j] += 2.0 * mu0 / gap;
+        }
+    }
+}
+
 /// The largest `α ≤ 1` with `v + α sign dv ≥ 0` scaled by `tau`, over the
 /// entries where `active` (`sign` −1 for distances to upper bounds).
 fn step_to_boundary(v: &[f64], dv: &[f64], sign: f64, active: &[bool], tau: f64) -> f64 {
@@ -315,6 +368,7 @@ pub(crate) fn solve(kkt: &mut Kkt, qp: &QpProblem, tol: f64, max_iter: usize) ->
         }
     }
 
+    centre_narrow(&mut y, &mut zl, &mut zu, &lo, &up, &has_lo, &has_up);
     let (mut rd, mut rp) = (vec![0.0; total], vec![0.0; m]);
     // The distances to the bounds are kept as variables of their own, not
     // recomputed as y − lo: a variable within its bound's rounding unit
@@ -744,6 +798,59 @@ mod tests {
             (r.d[0] - 1.5).abs() < 1e-8 && (r.d[1] - 0.5).abs() < 1e-8,
             "{r:?}"
         );
+    }
+
+    #[test]
+    fn a_narrow_variable_starts_centred_with_balanced_products() {
+        // Variable 1's box is 2e-5 wide, variable 0's is wide.
+        let (lo, up) = ([0.0, 1.0], [10.0, 1.0 + 2e-5]);
+        let (mut y, mut zl, mut zu) = ([1e-4, 1.0 + 2e-6], [3.0, 5.0], [1.0, 2.0]);
+        let on = [true, true];
+        centre_narrow(&mut y, &mut zl, &mut zu, &lo, &up, &on, &on);
+        assert_eq!(y[0], 1e-4, "a wide box keeps its point");
+        assert!((y[1] - (1.0 + 1e-5)).abs() < 1e-15, "{y:?}");
+        assert!(
+            (zl[1] - zu[1] - 3.0).abs() < 1e-6,
+            "z_L − z_U kept: {zl:?} {zu:?}"
+        );
+        let mu0 = (1e-4 * 3.0 + 9.9999 * 1.0 + 2e-6 * 5.0 + 1.8e-5 * 2.0) / 4.0;
+        for p in [(y[1] - lo[1]) * zl[1], (up[1] - y[1]) * zu[1]] {
+            assert!(p >= mu0, "product {p} below μ₀ = {mu0}");
+        }
+    }
+
+    #[test]
+    fn narrow_bands_do_not_hold_the_first_steps() {
+        // Twenty rows d_i + c_i held to a band of ±1e-5 (the gait's toe
+        // band), each far from it at d = 0: min ½|d|² − Σ d_i, |d_i| ≤ 10.
+        // Started at the bands' edges, the QP took 11 iterations; centred, 6.
+        let n = 20;
+        let c: Vec<f64> = (0..n).map(|i| 0.1 * (i + 1) as f64).collect();
+        let qp = QpProblem {
+            grad: &vec![-1.0; n],
+            c: &c,
+            d_lo: &vec![-10.0; n],
+            d_up: &vec![10.0; n],
+            r_lo: &vec![-1e-5; n],
+            r_up: &vec![1e-5; n],
+            elastic: None,
+            row_tol: None,
+        };
+        let diagonal: Vec<(usize, usize)> = (0..n).map(|i| (i, i)).collect();
+        let r = run(
+            &diagonal,
+            &vec![1.0; n],
+            &diagonal,
+            &vec![1.0; n],
+            n,
+            n,
+            &qp,
+        );
+        assert!(r.failure.is_none(), "{:?}", r.failure);
+        for i in 0..n {
+            assert!((r.d[i] + c[i]).abs() <= 1e-5 + 1e-9, "d[{i}] = {}", r.d[i]);
+        }
+        assert!(r.iterations <= 8, "{} iterations", r.iterations);
     }
 }
 
