@@ -252,9 +252,12 @@ pub struct MultifrontalLdl {
     local: Vec<usize>,
     front: Vec<f64>,
     x: std::cell::RefCell<Vec<f64>>,
+    /// One front's entries of `x`, gathered for its dense columns.
+    gathered: std::cell::RefCell<Vec<f64>>,
     /// The symmetric scaling `S` (permuted order): `S K S` is factorised.
     scale: Vec<f64>,
-    scaled: Vec<f64>,
+    /// `S K S`'s lower triangle in the order of `lower_rows`.
+    lower_values: Vec<f64>,
     big: Vec<f64>,
     /// Whether the last factorisation failed (its work arrays need a reset).
     failed: bool,
@@ -280,8 +283,9 @@ impl MultifrontalLdl {
 
             front: Vec::new(),
             x: std::cell::RefCell::new(vec![0.0; n]),
+            gathered: std::cell::RefCell::new(Vec::new()),
             scale: vec![1.0; n],
-            scaled: Vec::new(),
+            lower_values: Vec::new(),
             big: vec![0.0; n],
             failed: false,
         }
@@ -295,7 +299,7 @@ impl MultifrontalLdl {
 
     /// Assembles supernode `s`'s front into `self.front` and its rows into
     /// `rows`; returns the number of fully summed rows.
-    fn assemble(&mut self, s: usize, values: &[f64], rows: &mut Vec<usize>) -> usize {
+    fn assemble(&mut self, s: usize, rows: &mut Vec<usize>) -> usize {
         let sn = &self.sn;
         rows.clear();
         for &c in &sn.children[sn.child_start[s]..sn.child_start[s + 1]] {
@@ -311,13 +315,23 @@ impl MultifrontalLdl {
         }
         self.front.clear();
         self.front.resize(f * f, 0.0);
+        // The front's rows are its children's delayed rows, its own
+        // columns and the rows below them in ascending order, so every
+        // entry of a column's lower triangle, and of a child's contribution
+        // block, lands in the front's lower triangle, and each column's
+        // entries are added into one column of the front.
         let front = &mut self.front;
         for j in sn.start[s]..sn.start[s + 1] {
             let lj = self.map[j];
-            for q in self.lower_start[j]..self.lower_start[j + 1] {
-                let li = self.map[self.lower_rows[q]];
-                debug_assert!(li != NONE);
-                front[li.max(lj) + li.min(lj) * f] += values[self.lower_source[q]];
+            let column = &mut front[lj * f..(lj + 1) * f];
+            let (from, to) = (self.lower_start[j], self.lower_start[j + 1]);
+            for (&i, &v) in self.lower_rows[from..to]
+                .iter()
+                .zip(&self.lower_values[from..to])
+            {
+                let li = self.map[i];
+                debug_assert!(li != NONE && li >= lj);
+                column[li] += v;
             }
         }
         let local = &mut self.local;
@@ -327,14 +341,13 @@ impl MultifrontalLdl {
             local.clear();
             local.extend(cb.rows.iter().map(|&g| self.map[g]));
             debug_assert!(local.iter().all(|&l| l != NONE));
+            debug_assert!(local.windows(2).all(|w| w[0] < w[1]));
             for b in 0..m {
                 let lb = local[b];
                 let from = cb.offset + b * m;
-                let column = &self.stack[from..from + m];
-                for a in b..m {
-                    let la = local[a];
-                    let at = if la >= lb { la + lb * f } else { lb + la * f };
-                    front[at] += column[a];
+                let column = &mut front[lb * f..(lb + 1) * f];
+                for (&la, &v) in local[b..].iter().zip(&self.stack[from + b..from + m]) {
+                    column[la] += v;
                 }
             }
             cb.rows.clear();
@@ -570,7 +583,7 @@ fn count_pivot(inertia: &mut Inertia, lambda: f64) {
 
 impl MultifrontalLdl {
     /// One pass of symmetric Ruiz scaling: `scale_j = 1 / √(max_i |a_ij|)`,
-    /// and `scaled` gets `S K S`'s values (pattern order). Unscaled, the
+    /// and `lower_values` gets `S K S`'s lower triangle. Unscaled, the
     /// pivot tests compared entries of 1e13 (variables pinned to their
     /// bounds) with ones of 1: a dual row paired with such a variable fails
     /// the 2×2 test, and its delays ran up the chain of fronts towards the
@@ -582,9 +595,12 @@ impl MultifrontalLdl {
     fn equilibrate(&mut self, values: &[f64]) {
         let n = self.perm.len();
         self.big.fill(0.0);
+        self.lower_values.clear();
+        self.lower_values
+            .extend(self.lower_source.iter().map(|&p| values[p]));
         for j in 0..n {
             for q in self.lower_start[j]..self.lower_start[j + 1] {
-                let (i, v) = (self.lower_rows[q], values[self.lower_source[q]].abs());
+                let (i, v) = (self.lower_rows[q], self.lower_values[q].abs());
                 self.big[i] = self.big[i].max(v);
                 self.big[j] = self.big[j].max(v);
             }
@@ -596,18 +612,16 @@ impl MultifrontalLdl {
                 1.0
             };
         }
-        self.scaled.clear();
-        self.scaled.resize(values.len(), 0.0);
         for j in 0..n {
+            let sj = self.scale[j];
             for q in self.lower_start[j]..self.lower_start[j + 1] {
-                let (i, p) = (self.lower_rows[q], self.lower_source[q]);
-                self.scaled[p] = values[p] * self.scale[i] * self.scale[j];
+                self.lower_values[q] *= self.scale[self.lower_rows[q]] * sj;
             }
         }
     }
 
-    /// The numeric factorisation of `values` (pattern order).
-    fn factor_values(&mut self, values: &[f64]) -> Result<Inertia, FactorError> {
+    /// The numeric factorisation of `lower_values`.
+    fn factor_values(&mut self) -> Result<Inertia, FactorError> {
         if self.failed {
             // A failed factorisation left its front's rows mapped, blocks on
             // the stack and fronts half written: start clean.
@@ -623,7 +637,7 @@ impl MultifrontalLdl {
         let u = THRESHOLD;
         let mut rows = Vec::new();
         for s in 0..self.sn.len() {
-            let nfs = self.assemble(s, values, &mut rows);
+            let nfs = self.assemble(s, &mut rows);
             let f = rows.len();
             let root = self.sn.root[s];
             let a = &mut self.front;
@@ -723,10 +737,7 @@ impl Factor for MultifrontalLdl {
 
     fn factor(&mut self, values: &[f64]) -> Result<Inertia, FactorError> {
         self.equilibrate(values);
-        let scaled = std::mem::take(&mut self.scaled);
-        let result = self.factor_values(&scaled);
-        self.scaled = scaled;
-        result
+        self.factor_values()
     }
 
     fn solve(&self, rhs: &mut [f64]) {
@@ -734,17 +745,26 @@ impl Factor for MultifrontalLdl {
         for (k, &i) in self.perm.iter().enumerate() {
             x[k] = rhs[i] * self.scale[k];
         }
+        let mut xf = self.gathered.borrow_mut();
         for fr in &self.fronts {
             let f = fr.rows.len();
+            if fr.nelim == 0 {
+                continue;
+            }
+            xf.clear();
+            xf.extend(fr.rows.iter().map(|&g| x[g]));
             for j in 0..fr.nelim {
-                let xj = x[fr.rows[j]];
+                let xj = xf[j];
                 if xj == 0.0 {
                     continue;
                 }
-                let col = &fr.l[j * f..(j + 1) * f];
-                for i in j + 1..f {
-                    x[fr.rows[i]] -= col[i] * xj;
+                let col = &fr.l[j * f + j + 1..(j + 1) * f];
+                for (v, l) in xf[j + 1..].iter_mut().zip(col) {
+                    *v -= l * xj;
                 }
+            }
+            for (&g, &v) in fr.rows.iter().zip(xf.iter()) {
+                x[g] = v;
             }
         }
         for fr in &self.fronts {
@@ -766,13 +786,18 @@ impl Factor for MultifrontalLdl {
         }
         for fr in self.fronts.iter().rev() {
             let f = fr.rows.len();
+            if fr.nelim == 0 {
+                continue;
+            }
+            xf.clear();
+            xf.extend(fr.rows.iter().map(|&g| x[g]));
             for j in (0..fr.nelim).rev() {
-                let col = &fr.l[j * f..(j + 1) * f];
-                let mut acc = x[fr.rows[j]];
-                for i in j + 1..f {
-                    acc -= col[i] * x[fr.rows[i]];
-                }
-                x[fr.rows[j]] = acc;
+                let col = &fr.l[j * f + j + 1..(j + 1) * f];
+                let sum: f64 = xf[j + 1..].iter().zip(col).map(|(v, l)| v * l).sum();
+                xf[j] -= sum;
+            }
+            for (&g, &v) in fr.rows[..fr.nelim].iter().zip(xf.iter()) {
+                x[g] = v;
             }
         }
         for (k, &i) in self.perm.iter().enumerate() {
