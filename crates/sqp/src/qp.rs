@@ -75,6 +75,22 @@ const CENTRING_HELD: f64 = 0.1;
 /// QP is called inconsistent.
 const STUCK_STEPS: usize = 5;
 
+/// Iterations after which a QP that is not elastic and has removed less
+/// than 90 % of its rows' residual is called inconsistent. The sagittal
+/// arm's first step QPs at N_t = 512 are: their steps were blocked by one
+/// control after another at its bound (α from 1e-3 down to 1e-8, the
+/// primal residual from 4.86e-3 to 4.70e-3 in 60 iterations), and they
+/// ran to the 60-iteration cap before restoration. With 20, every one of
+/// the 22 thesis cases, the arm's α_cc at N_t = 32 … 2048 and the
+/// consistent gait at 32 … 512 took the same SQP iterations to the same
+/// objectives, with 10 804 factorisations instead of 11 998 (thesis), 1 205
+/// instead of 1 573 (arm) and 2 896 instead of 3 136 (gait); with 10, the
+/// gait at N_t = 128 ended in a numerical error (`bench --backend sqp`,
+/// with `--grid`). Before the narrow boxes were centred
+/// ([`centre_narrow`]) 20 cut off the gait's slow but consistent QPs at
+/// N_t = 32.
+const SLOW_ROWS_AFTER: usize = 20;
+
 /// Iterations over which a QP with its rows met must halve its score (the
 /// largest of its scaled residuals and complementarity) or end as stalled.
 /// Weightlifting α_cc's step QPs stalled at μ near 1e-5, their steps
@@ -407,6 +423,7 @@ pub(crate) fn solve(kkt: &mut Kkt, qp: &QpProblem, tol: f64, max_iter: usize) ->
     let mut residuals: [f64; 3];
     // Consecutive long steps that left the primal residual in place.
     let (mut stuck, mut last_rp, mut last_alpha_p) = (0usize, f64::INFINITY, 0.0f64);
+    let mut first_rp = f64::INFINITY;
     // The score of every iteration so far.
     let mut scores: Vec<f64> = Vec::new();
     loop {
@@ -506,6 +523,19 @@ pub(crate) fn solve(kkt: &mut Kkt, qp: &QpProblem, tol: f64, max_iter: usize) ->
             stuck = 0;
         }
         last_rp = rp_norm;
+        if iterations == 0 {
+            first_rp = rp_norm;
+        }
+        if qp.elastic.is_none()
+            && iterations >= SLOW_ROWS_AFTER
+            && rp_norm > 0.1 * first_rp
+            && rp_norm / pnorm > tol
+        {
+            failure = Some(format!(
+                "{SLOW_ROWS_AFTER} iterations removed less than 90 % of the rows' residual: the linearised constraints look inconsistent (primal {rp_norm:.1e}, mu {mu:.1e})"
+            ));
+            break;
+        }
         if stuck >= STUCK_STEPS {
             failure = Some(format!(
                 "long steps leave the rows unmet: the linearised constraints look inconsistent (primal {rp_norm:.1e}, mu {mu:.1e})"
@@ -798,6 +828,42 @@ mod tests {
             (r.d[0] - 1.5).abs() < 1e-8 && (r.d[1] - 0.5).abs() < 1e-8,
             "{r:?}"
         );
+    }
+
+    #[test]
+    fn rows_that_the_bounds_forbid_end_the_qp_early() {
+        // Rows d_i − d_{i+1} = δ for i < 30 with 0 ≤ d ≤ 1: the rows need
+        // d_0 = 30 δ + d_30 = 1.2 + d_30, which the bounds forbid, and the
+        // least residual they leave is 1/6 of δ. (Without the rule the QP
+        // ended 2 iterations later, its multipliers diverging.)
+        let n = 31;
+        let m = n - 1;
+        const DELTA: f64 = 1.2 / 30.0;
+        let mut jac = Vec::new();
+        let mut j = Vec::new();
+        for i in 0..m {
+            jac.extend([(i, i), (i, i + 1)]);
+            j.extend([1.0, -1.0]);
+        }
+        let qp = QpProblem {
+            grad: &vec![0.0; n],
+            c: &vec![-DELTA; m],
+            d_lo: &vec![0.0; n],
+            d_up: &vec![1.0; n],
+            r_lo: &vec![0.0; m],
+            r_up: &vec![0.0; m],
+            elastic: None,
+            row_tol: None,
+        };
+        let diagonal: Vec<(usize, usize)> = (0..n).map(|i| (i, i)).collect();
+        let r = run(&diagonal, &vec![1.0; n], &jac, &j, n, m, &qp);
+        let failure = r.failure.unwrap_or_default();
+        assert!(failure.contains("inconsistent"), "{failure}");
+        assert!(
+            failure.starts_with(&format!("{SLOW_ROWS_AFTER} iterations")),
+            "{failure}"
+        );
+        assert_eq!(r.iterations, SLOW_ROWS_AFTER);
     }
 
     #[test]
