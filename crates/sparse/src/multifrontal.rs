@@ -2,8 +2,9 @@
 //! (1×1 and 2×2 blocks of `D`) and delayed pivots.
 //!
 //! The symbolic phase (once per pattern) orders the matrix by AMD, relabels
-//! it by a postorder of its elimination tree and groups chains of columns
-//! into relaxed supernodes. The numeric phase visits the supernodes children
+//! it by a postorder of its elimination tree, groups chains of columns
+//! into relaxed supernodes and merges small supernodes into their parents
+//! (renumbering their columns together). The numeric phase visits the supernodes children
 //! first. Each one's dense *front* holds its own columns, the pivots its
 //! children could not take (delayed), and the rows below them; it gathers
 //! the matrix's entries and its children's Schur complements, then
@@ -137,6 +138,18 @@ impl Supernodes {
         if n > 0 {
             start.push(n);
         }
+        Supernodes::with_partition(start, lower_start, lower_rows)
+    }
+
+    /// The supernodes `start` (contiguous columns, each a connected part
+    /// of the elimination tree of a postordered matrix) with their rows
+    /// and assembly tree.
+    fn with_partition(
+        start: Vec<usize>,
+        lower_start: &[usize],
+        lower_rows: &[usize],
+    ) -> Supernodes {
+        let n = *start.last().unwrap_or(&0);
         let ns = start.len() - 1;
         let mut of_column = vec![0usize; n];
         for s in 0..ns {
@@ -196,6 +209,86 @@ impl Supernodes {
     fn len(&self) -> usize {
         self.start.len() - 1
     }
+}
+
+/// The most columns of a supernode that [`amalgamate`] makes, and the
+/// largest share of explicit zeros in its trapezoid. The KKT matrices'
+/// elimination trees are bushy, so the chains alone left small fronts: on
+/// the consistent gait at N_t = 256, 2 611 supernodes for 5 710 rows (18
+/// rows and 2.2 pivots a front), and 2 446 delayed pivots per
+/// factorisation, a dual row delayed wherever its primal neighbour sat in
+/// another front; the work around the dense kernels (assembly, zeroing,
+/// copies) took most of the time. Merged with these limits, 293
+/// supernodes and 539 delayed pivots, and the sagittal arm's α_cc at
+/// N_t = 512 512 supernodes for 5 126 rows (2 043 before) and 595 delayed
+/// pivots (3 282); the factorisations took half the time on the gait and
+/// a third on the arm. (Limits tried, `bench --backend sqp --option
+/// sqp:linear_solver=multifrontal`: 16 columns and 30 % zeros merged the
+/// gait only to 1 853 supernodes; 32 and 20 %, to 1 082; 32 and 50 % or
+/// 70 %, or 64 and 70 %, larger fronts with more flops and no faster.)
+const MERGED_COLUMNS: usize = 32;
+const MERGED_ZEROS: f64 = 0.3;
+
+/// Merges small supernodes into their parents, any child and not only the
+/// last one of a chain: returns the new order of the columns (old
+/// indices) and its partition, or `None` where nothing merges. The
+/// columns of a merged node are renumbered together, after its other
+/// children's subtrees: a topological order of the same elimination tree,
+/// so the fill is the same, and the merged front only adds explicit zeros.
+fn amalgamate(sn: &Supernodes) -> Option<(Vec<usize>, Vec<usize>)> {
+    let ns = sn.len();
+    let mut cols: Vec<usize> = (0..ns).map(|s| sn.start[s + 1] - sn.start[s]).collect();
+    let below: Vec<usize> = (0..ns)
+        .map(|s| sn.row_start[s + 1] - sn.row_start[s])
+        .collect();
+    // Explicit zeros of each (merged) node's trapezoid.
+    let mut zeros = vec![0usize; ns];
+    let mut into = vec![NONE; ns];
+    for p in 0..ns {
+        for &c in &sn.children[sn.child_start[p]..sn.child_start[p + 1]] {
+            let merged = cols[p] + cols[c];
+            let extra = cols[c] * (cols[p] + below[p]).saturating_sub(below[c]);
+            let z = zeros[p] + zeros[c] + extra;
+            let area = merged * (merged + 1) / 2 + merged * below[p];
+            if merged <= MERGED_COLUMNS && (z as f64) <= MERGED_ZEROS * area as f64 {
+                into[c] = p;
+                cols[p] = merged;
+                zeros[p] = z;
+            }
+        }
+    }
+    if into.iter().all(|&p| p == NONE) {
+        return None;
+    }
+    let top = |mut s: usize| {
+        while into[s] != NONE {
+            s = into[s];
+        }
+        s
+    };
+    let mut members: Vec<Vec<usize>> = vec![Vec::new(); ns];
+    for s in 0..ns {
+        members[top(s)].push(s);
+    }
+    let (mut order, mut start) = (Vec::new(), vec![0]);
+    for r in 0..ns {
+        if into[r] != NONE {
+            continue;
+        }
+        let first = order.len();
+        for &s in &members[r] {
+            order.extend(sn.start[s]..sn.start[s + 1]);
+        }
+        order[first..].sort_unstable();
+        start.push(order.len());
+    }
+    debug_assert!({
+        let mut seen = vec![false; order.len()];
+        order
+            .iter()
+            .all(|&k| !std::mem::replace(&mut seen[k], true))
+    });
+    Some((order, start))
 }
 
 /// One front's share of the factor: its rows in pivot order (the first
@@ -264,10 +357,27 @@ pub struct MultifrontalLdl {
 }
 
 impl MultifrontalLdl {
-    /// Orders `pattern` by AMD and a postorder, and finds its supernodes.
+    /// Orders `pattern` by AMD and a postorder, and finds its supernodes,
+    /// small ones merged into their parents.
     pub fn new(pattern: &Pattern) -> MultifrontalLdl {
+        MultifrontalLdl::analysed(pattern, true)
+    }
+
+    /// As [`MultifrontalLdl::new`], but with only the supernodes of the
+    /// elimination tree's chains (for tests of the delayed pivots, which
+    /// merged fronts mostly avoid).
+    pub fn unmerged(pattern: &Pattern) -> MultifrontalLdl {
+        MultifrontalLdl::analysed(pattern, false)
+    }
+
+    /// The supernodes this factorisation has.
+    pub fn supernodes(&self) -> usize {
+        self.sn.len()
+    }
+
+    fn analysed(pattern: &Pattern, merge: bool) -> MultifrontalLdl {
         let n = pattern.n();
-        let (perm, lower_start, lower_rows, lower_source, sn) = analyse(pattern);
+        let (perm, lower_start, lower_rows, lower_source, sn) = analyse(pattern, merge);
         let ns = sn.len();
         MultifrontalLdl {
             perm,
@@ -359,8 +469,9 @@ impl MultifrontalLdl {
     }
 }
 
-/// The symbolic analysis: AMD, then a postorder of the elimination tree;
-/// returns the permutation, the permuted lower triangle and the supernodes.
+/// The symbolic analysis: AMD, a postorder of the elimination tree, the
+/// supernodes and, where `merge`, their amalgamation; returns the
+/// permutation, the permuted lower triangle and the supernodes.
 ///
 /// (Ordering each weak column, whose diagonal is smaller than one of its
 /// entries, as one node with its largest neighbour, so that the two share
@@ -370,7 +481,10 @@ impl MultifrontalLdl {
 /// 7 000–14 000 per factorisation and the factorisations took 17.5 s
 /// instead of 9.1 s.)
 #[allow(clippy::type_complexity)]
-fn analyse(pattern: &Pattern) -> (Vec<usize>, Vec<usize>, Vec<usize>, Vec<usize>, Supernodes) {
+fn analyse(
+    pattern: &Pattern,
+    merge: bool,
+) -> (Vec<usize>, Vec<usize>, Vec<usize>, Vec<usize>, Supernodes) {
     let amd = amd_order(pattern);
     let (parent, _) = symbolic(&pattern.permuted(amd.clone()));
     let post = postorder(&parent);
@@ -379,7 +493,16 @@ fn analyse(pattern: &Pattern) -> (Vec<usize>, Vec<usize>, Vec<usize>, Vec<usize>
     let (parent, l_start) = symbolic(&c);
     let (lower_start, lower_rows, lower_source) = lower_triangle(&c);
     let sn = Supernodes::new(&parent, &l_start, &lower_start, &lower_rows);
-    (c.perm, lower_start, lower_rows, lower_source, sn)
+    match if merge { amalgamate(&sn) } else { None } {
+        None => (c.perm, lower_start, lower_rows, lower_source, sn),
+        Some((order, start)) => {
+            let perm: Vec<usize> = order.iter().map(|&k| c.perm[k]).collect();
+            let c = pattern.permuted(perm);
+            let (lower_start, lower_rows, lower_source) = lower_triangle(&c);
+            let sn = Supernodes::with_partition(start, &lower_start, &lower_rows);
+            (c.perm, lower_start, lower_rows, lower_source, sn)
+        }
+    }
 }
 
 /// The lower triangle by columns of the permuted upper triangle `c` (rows

@@ -377,7 +377,7 @@ fn a_front_delays_a_pivot_it_cannot_take_to_its_parent() {
         v.push(-10.0);
     }
     let pattern = Pattern::new(n + m, &t).unwrap();
-    let mut f = sparse::MultifrontalLdl::new(&pattern);
+    let mut f = sparse::MultifrontalLdl::unmerged(&pattern);
     f.factor(&pattern.assemble(&v)).unwrap();
     assert_eq!(f.delayed(), 0);
     for (k, &(i, j)) in t.iter().enumerate() {
@@ -395,6 +395,57 @@ fn a_front_delays_a_pivot_it_cannot_take_to_its_parent() {
     let b: Vec<f64> = (0..n + m).map(|i| (i as f64).sin()).collect();
     let mut x = b.clone();
     f.solve(&mut x);
+    let error = backward_error(&pattern, &values, &x, &b);
+    assert!(error < 1e-14, "backward error {error}");
+}
+
+#[test]
+fn merged_supernodes_keep_a_dual_row_with_its_primal_neighbour() {
+    // The matrix of the last test: each zero-diagonal row's leaf front is
+    // merged into the front of its primal neighbour, so its pivot is not
+    // delayed, and the solution is as accurate.
+    let n = 300;
+    let (mut t, mut v) = (Vec::new(), Vec::new());
+    for i in 0..n {
+        t.push((i, i));
+        v.push(4.0);
+        if i > 0 {
+            t.push((i, i - 1));
+            v.push(-1.0);
+        }
+    }
+    let m = n / 3;
+    for r in 0..m {
+        t.push((n + r, 3 * r));
+        v.push(1.0);
+        t.push((n + r, n + r));
+        v.push(0.0);
+    }
+    let pattern = Pattern::new(n + m, &t).unwrap();
+    let values = pattern.assemble(&v);
+    let mut unmerged = sparse::MultifrontalLdl::unmerged(&pattern);
+    let mut merged = sparse::MultifrontalLdl::new(&pattern);
+    unmerged.factor(&values).unwrap();
+    let inertia = merged.factor(&values).unwrap();
+    assert_eq!(
+        (inertia.positive, inertia.negative, inertia.zero),
+        (n, m, 0)
+    );
+    assert!(
+        2 * merged.supernodes() < unmerged.supernodes(),
+        "{} supernodes merged from {}",
+        merged.supernodes(),
+        unmerged.supernodes()
+    );
+    assert!(
+        merged.delayed() == 0 && unmerged.delayed() >= m / 2,
+        "{} pivots delayed, {} unmerged",
+        merged.delayed(),
+        unmerged.delayed()
+    );
+    let b: Vec<f64> = (0..n + m).map(|i| (i as f64).cos()).collect();
+    let mut x = b.clone();
+    merged.solve(&mut x);
     let error = backward_error(&pattern, &values, &x, &b);
     assert!(error < 1e-14, "backward error {error}");
 }
