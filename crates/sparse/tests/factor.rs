@@ -352,14 +352,10 @@ fn the_pivoting_factorisation_keeps_its_accuracy_where_pivots_would_grow() {
     );
 }
 
-#[test]
-fn a_front_delays_a_pivot_it_cannot_take_to_its_parent() {
-    // H tridiagonal, and every third variable fixed by a row of its own
-    // (x_i = b_i): the dual rows have degree 1, so AMD eliminates them
-    // first, each alone in a leaf front. With a dual diagonal of -10 each
-    // leaf takes its 1×1 pivot; with a zero one it must delay it to the
-    // parent, which holds the primal neighbour.
-    let n = 300;
+/// A tridiagonal H of order `n` (diagonal 4, off-diagonal −1) and a row
+/// `x_{3r} = b_r` for each `r < n / 3` with dual diagonal `dual`: the
+/// lower triangle's triplets and their values.
+fn every_third_fixed(n: usize, dual: f64) -> (Vec<(usize, usize)>, Vec<f64>) {
     let (mut t, mut v) = (Vec::new(), Vec::new());
     for i in 0..n {
         t.push((i, i));
@@ -369,13 +365,24 @@ fn a_front_delays_a_pivot_it_cannot_take_to_its_parent() {
             v.push(-1.0);
         }
     }
-    let m = n / 3;
-    for r in 0..m {
+    for r in 0..n / 3 {
         t.push((n + r, 3 * r));
         v.push(1.0);
         t.push((n + r, n + r));
-        v.push(-10.0);
+        v.push(dual);
     }
+    (t, v)
+}
+
+#[test]
+fn a_front_delays_a_pivot_it_cannot_take_to_its_parent() {
+    // H tridiagonal, and every third variable fixed by a row of its own
+    // (x_i = b_i): the dual rows have degree 1, so AMD eliminates them
+    // first, each alone in a leaf front. With a dual diagonal of -10 each
+    // leaf takes its 1×1 pivot; with a zero one it must delay it to the
+    // parent, which holds the primal neighbour.
+    let (n, m) = (300, 100);
+    let (t, mut v) = every_third_fixed(n, -10.0);
     let pattern = Pattern::new(n + m, &t).unwrap();
     let mut f = sparse::MultifrontalLdl::unmerged(&pattern);
     f.factor(&pattern.assemble(&v)).unwrap();
@@ -404,23 +411,8 @@ fn merged_supernodes_keep_a_dual_row_with_its_primal_neighbour() {
     // The matrix of the last test: each zero-diagonal row's leaf front is
     // merged into the front of its primal neighbour, so its pivot is not
     // delayed, and the solution is as accurate.
-    let n = 300;
-    let (mut t, mut v) = (Vec::new(), Vec::new());
-    for i in 0..n {
-        t.push((i, i));
-        v.push(4.0);
-        if i > 0 {
-            t.push((i, i - 1));
-            v.push(-1.0);
-        }
-    }
-    let m = n / 3;
-    for r in 0..m {
-        t.push((n + r, 3 * r));
-        v.push(1.0);
-        t.push((n + r, n + r));
-        v.push(0.0);
-    }
+    let (n, m) = (300, 100);
+    let (t, v) = every_third_fixed(n, 0.0);
     let pattern = Pattern::new(n + m, &t).unwrap();
     let values = pattern.assemble(&v);
     let mut unmerged = sparse::MultifrontalLdl::unmerged(&pattern);

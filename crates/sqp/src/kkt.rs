@@ -267,14 +267,7 @@ impl Kkt {
         } else {
             DELTA_PRIMAL
         };
-        for j in 0..self.n {
-            if !self.fixed[j] {
-                self.work[self.pattern.diagonal(j)] += delta_primal;
-            }
-        }
-        for i in 0..self.m {
-            self.work[self.pattern.diagonal(self.n + i)] -= self.dual_reg;
-        }
+        self.regularise(delta_primal, self.dual_reg);
         let start = Instant::now();
         let mut result = self.factor.factor(&self.work);
         self.factorizations += 1;
@@ -282,12 +275,7 @@ impl Kkt {
         // singular matrix (dependent rows on a face, say); such a matrix is
         // factorised again with the unpivoted one's static regularisation.
         if result.is_err() && self.kind.pivots() && self.dual_reg == 0.0 {
-            for j in (0..self.n).filter(|&j| !self.fixed[j]) {
-                self.work[self.pattern.diagonal(j)] += DELTA_PRIMAL;
-            }
-            for i in 0..self.m {
-                self.work[self.pattern.diagonal(self.n + i)] -= DELTA_DUAL;
-            }
+            self.regularise(DELTA_PRIMAL, DELTA_DUAL);
             result = self.factor.factor(&self.work);
             self.factorizations += 1;
         }
@@ -295,6 +283,17 @@ impl Kkt {
         self.time += spent;
         self.factor_time += spent;
         result
+    }
+
+    /// Adds `delta_primal` to the free variables' diagonal of the matrix to
+    /// factorise and `−delta_dual` to its dual diagonal.
+    fn regularise(&mut self, delta_primal: f64, delta_dual: f64) {
+        for j in (0..self.n).filter(|&j| !self.fixed[j]) {
+            self.work[self.pattern.diagonal(j)] += delta_primal;
+        }
+        for i in 0..self.m {
+            self.work[self.pattern.diagonal(self.n + i)] -= delta_dual;
+        }
     }
 
     /// Replaces an unpivoted factorisation by the pivoting one
