@@ -620,6 +620,25 @@ fn fallback(a: &[f64], f: usize, k: usize, nfs: usize) -> Option<Pivot> {
     None
 }
 
+/// `aᵀb` over four running sums: one sum's chain of dependent additions
+/// held the backward solve to an addition's latency per entry.
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let (a4, b4) = (a.chunks_exact(4), b.chunks_exact(4));
+    let tail: f64 = a4
+        .remainder()
+        .iter()
+        .zip(b4.remainder())
+        .map(|(x, y)| x * y)
+        .sum();
+    let mut acc = [0.0f64; 4];
+    for (x, y) in a4.zip(b4) {
+        for k in 0..4 {
+            acc[k] += x[k] * y[k];
+        }
+    }
+    (acc[0] + acc[2]) + (acc[1] + acc[3]) + tail
+}
+
 /// Swaps rows and columns `p < q` of the symmetric front (lower storage).
 fn swap(a: &mut [f64], f: usize, rows: &mut [usize], p: usize, q: usize) {
     if p == q {
@@ -916,8 +935,7 @@ impl Factor for MultifrontalLdl {
             xf.extend(fr.rows.iter().map(|&g| x[g]));
             for j in (0..fr.nelim).rev() {
                 let col = &fr.l[j * f + j + 1..(j + 1) * f];
-                let sum: f64 = xf[j + 1..].iter().zip(col).map(|(v, l)| v * l).sum();
-                xf[j] -= sum;
+                xf[j] -= dot(&xf[j + 1..], col);
             }
             for (&g, &v) in fr.rows[..fr.nelim].iter().zip(xf.iter()) {
                 x[g] = v;
