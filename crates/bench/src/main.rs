@@ -141,6 +141,13 @@ struct Scaling {
     /// part of `linear_solver_share`; the SQP).
     factorization_share: Vec<Option<f64>>,
     exponent: f64,
+    /// Seconds per factorisation of the KKT matrix at each grid, where the
+    /// backend counts them (the SQP: each of its iterations solves a QP
+    /// with several, and how many depends on the path, so this is the
+    /// linear algebra's own growth).
+    seconds_per_factorization: Vec<Option<f64>>,
+    /// Fitted exponent of that time against N_t, where every grid has it.
+    factorization_exponent: Option<f64>,
     /// Iterations at each grid.
     iterations: Vec<usize>,
     /// Share of the wall time in our callbacks at each grid.
@@ -191,6 +198,19 @@ fn scaling(runs: &[Run]) -> Vec<Scaling> {
             .zip(&per)
             .map(|(r, p)| (r.nt as f64, *p))
             .collect();
+        let per_factorization: Vec<Option<f64>> = rs
+            .iter()
+            .map(|r| {
+                r.factorizations
+                    .filter(|&k| k > 0)
+                    .map(|k| r.wall_s / k as f64)
+            })
+            .collect();
+        let factorization_points: Option<Vec<(f64, f64)>> = rs
+            .iter()
+            .zip(&per_factorization)
+            .map(|(r, p)| p.map(|p| (r.nt as f64, p)))
+            .collect();
         let memory: Vec<Option<f64>> = rs.iter().map(|r| r.solve_rss_mib).collect();
         let memory_points: Vec<(f64, f64)> = rs
             .iter()
@@ -216,6 +236,8 @@ fn scaling(runs: &[Run]) -> Vec<Scaling> {
                 .map(|r| r.factor_s.map(|t| t / r.wall_s))
                 .collect(),
             exponent: log_slope(&time_points),
+            seconds_per_factorization: per_factorization,
+            factorization_exponent: factorization_points.map(|p| log_slope(&p)),
             iterations: rs.iter().map(|r| r.iterations).collect(),
             callback_share: rs.iter().map(|r| r.callback_s / r.wall_s).collect(),
             solve_rss_mib: memory,
@@ -330,9 +352,12 @@ fn print_scaling(runs: &[Run], scaling: &[Scaling]) {
             );
         }
         println!(
-            "  p(time/iteration) = {:.2}; p(memory) = {}",
+            "  p(time/iteration) = {:.2}; p(memory) = {}{}",
             sc.exponent,
-            sc.memory_exponent.map_or("-".into(), |p| format!("{p:.2}"))
+            sc.memory_exponent.map_or("-".into(), |p| format!("{p:.2}")),
+            sc.factorization_exponent.map_or(String::new(), |p| format!(
+                "; p(time/factorisation) = {p:.2}"
+            ))
         );
     }
 }
