@@ -45,6 +45,10 @@ const HUGE: f64 = 1e20;
 /// the static regularisation), and its solution is not the QP's.
 const MAX_BACKWARD_ERROR: f64 = 1e-10;
 
+/// The most corrections of a face's solution against its own equations
+/// ([`Face::refine`]).
+const FACE_REFINEMENTS: usize = 3;
+
 /// How far outside its bound a free variable may end (relative to
 /// `1 + |bound|`) before it is put on the bound; less is clipped.
 const VAR_SLACK: f64 = 1e-12;
@@ -101,6 +105,88 @@ impl ActiveSet {
     }
 }
 
+/// The equations of a face: each free variable's stationarity, each held
+/// row at its bound.
+struct Face<'a> {
+    qp: &'a QpProblem<'a>,
+    /// The augmented QP's gradient.
+    grad: &'a [f64],
+    equality: &'a [bool],
+}
+
+impl Face<'_> {
+    /// Whether row `i` holds on the face (an equality, or held at a bound).
+    fn holds(&self, set: &ActiveSet, i: usize) -> bool {
+        self.equality[i] || set.rows[i] != Side::Free
+    }
+
+    /// The face's residual at a point whose base product is `prod`:
+    /// minus each free variable's stationarity and each held row's
+    /// distance to its bound into `rhs`, zero for fixed variables and
+    /// dropped rows; returns the largest stationarity.
+    fn residual(&self, kkt: &Kkt, set: &ActiveSet, prod: &[f64], rhs: &mut [f64]) -> f64 {
+        let (n, qp) = (kkt.n, self.qp);
+        let mut worst = 0.0f64;
+        for j in 0..n {
+            rhs[j] = if kkt.is_fixed(j) || set.vars[j] != Side::Free {
+                0.0
+            } else {
+                -self.grad[j] - prod[j]
+            };
+            worst = worst.max(rhs[j].abs());
+        }
+        for i in 0..kkt.m {
+            let target = match set.rows[i] {
+                _ if self.equality[i] => Some(qp.r_lo[i]),
+                Side::Lower => Some(qp.r_lo[i]),
+                Side::Upper => Some(qp.r_up[i]),
+                Side::Free => None,
+            };
+            rhs[n + i] = target.map_or(0.0, |t| t - qp.c[i] - prod[n + i]);
+        }
+        worst
+    }
+
+    /// Corrects the face's solution `v` against the face's equations with
+    /// the face's factorisation in `kkt`, at most [`FACE_REFINEMENTS`]
+    /// times, until its largest stationarity is at most `target`; leaves
+    /// `v`'s base product in `prod`.
+    ///
+    /// The KKT solve ends at a componentwise backward error, which bounds
+    /// a row's residual by its terms `|K| |v|`: on the high jump (Hessian
+    /// entries near 1e7, steps of 8 to 32) that let free variables'
+    /// stationarity reach 1.7e-3 against a tolerance of 9.7e-5, and on the
+    /// pivoting factorisation its T = 0.4 s variants ended *acceptable*,
+    /// the SQP's dual infeasibility held at 1.04e-5 by those step QPs.
+    /// One correction brings it to 1e-7.
+    #[allow(clippy::too_many_arguments)]
+    fn refine(
+        &self,
+        kkt: &mut Kkt,
+        set: &ActiveSet,
+        target: f64,
+        v: &mut [f64],
+        prod: &mut [f64],
+        rhs: &mut [f64],
+        correction: &mut [f64],
+    ) {
+        let n = kkt.n;
+        for k in 0..=FACE_REFINEMENTS {
+            kkt.base_product(v, prod);
+            if self.residual(kkt, set, prod, rhs) <= target || k == FACE_REFINEMENTS {
+                return;
+            }
+            kkt.solve(rhs, correction);
+            for j in (0..n).filter(|&j| set.vars[j] == Side::Free && !kkt.is_fixed(j)) {
+                v[j] += correction[j];
+            }
+            for i in (0..kkt.m).filter(|&i| self.holds(set, i)) {
+                v[n + i] += correction[n + i];
+            }
+        }
+    }
+}
+
 /// Solves the QP (not in elastic mode) from the active set `guess`,
 /// correcting it at most `max_iter` times. Returns the solution and its
 /// active set, or why the guess was given up.
@@ -132,6 +218,11 @@ pub(crate) fn solve(
         }
     }
     let grad = kkt.augmented_gradient(qp.grad, qp.c, qp.r_lo, qp.r_up);
+    let face = Face {
+        qp,
+        grad: &grad,
+        equality: &equality,
+    };
     let gnorm = grad.iter().fold(1.0f64, |a, g| a.max(g.abs()));
     let dual_tol = tol * gnorm;
     let (mut v, mut prod) = (vec![0.0; n + m], vec![0.0; n + m]);
@@ -167,23 +258,7 @@ pub(crate) fn solve(
             }
             Err(e) => return Err(format!("KKT factorisation failed: {e}")),
         }
-        for j in 0..n {
-            rhs[j] = if kkt.is_fixed(j) || set.vars[j] != Side::Free {
-                0.0
-            } else {
-                -grad[j] - prod[j]
-            };
-        }
-        // Rows held at a bound meet it; dropped rows have a zero multiplier.
-        for i in 0..m {
-            let target = match set.rows[i] {
-                _ if equality[i] => Some(qp.r_lo[i]),
-                Side::Lower => Some(qp.r_lo[i]),
-                Side::Upper => Some(qp.r_up[i]),
-                Side::Free => None,
-            };
-            rhs[n + i] = target.map_or(0.0, |t| t - qp.c[i] - prod[n + i]);
-        }
+        face.residual(kkt, &set, &prod, &mut rhs);
         let error = kkt.solve(&rhs, &mut sol);
         if error > MAX_BACKWARD_ERROR {
             return Err(format!(
@@ -198,17 +273,21 @@ pub(crate) fn solve(
             };
         }
         for i in 0..m {
-            v[n + i] = if !equality[i] && set.rows[i] == Side::Free {
-                0.0
-            } else {
-                sol[n + i]
-            };
+            v[n + i] = if face.holds(&set, i) { sol[n + i] } else { 0.0 };
         }
         if !v.iter().all(|x| x.is_finite()) {
             return Err("the face's solution is not finite".into());
         }
+        face.refine(
+            kkt,
+            &set,
+            0.1 * dual_tol,
+            &mut v,
+            &mut prod,
+            &mut rhs,
+            &mut sol,
+        );
         // Its bounds and multipliers' signs; the guess corrected where they fail.
-        kkt.base_product(&v, &mut prod);
         let mut changed = false;
         let mut dual_left = 0.0f64;
         for j in (0..n).filter(|&j| !kkt.is_fixed(j)) {
@@ -369,6 +448,50 @@ mod tests {
         let (again, _) = solve(&mut kkt, &qp, &set, 1e-10, 10).unwrap();
         assert_eq!(again.iterations, 1);
         assert_eq!(ActiveSet::of(&qp, &again), set);
+    }
+
+    #[test]
+    fn a_face_solution_is_corrected_against_the_face_equations() {
+        let (mut kkt, grad) = problem();
+        let qp = boxed(&grad);
+        let guess = ActiveSet {
+            vars: vec![Side::Free; 4],
+            rows: vec![Side::Lower, Side::Free],
+        };
+        // Settled on its first face, which stays factorised.
+        let (r, set) = solve(&mut kkt, &qp, &guess, 1e-10, 10).unwrap();
+        assert_eq!((r.iterations, &set), (1, &guess));
+        let augmented = kkt.augmented_gradient(qp.grad, qp.c, qp.r_lo, qp.r_up);
+        let equality = [false, true];
+        let face = Face {
+            qp: &qp,
+            grad: &augmented,
+            equality: &equality,
+        };
+        // From a point off the face's rows (d = 1 breaks the held row by
+        // 0.5) and without multipliers, one correction is its solution.
+        let mut v = vec![1.0, 1.0, 1.0, 1.0, 0.0, 0.0];
+        let (mut prod, mut rhs, mut correction) = (vec![0.0; 6], vec![0.0; 6], vec![0.0; 6]);
+        face.refine(
+            &mut kkt,
+            &set,
+            1e-12,
+            &mut v,
+            &mut prod,
+            &mut rhs,
+            &mut correction,
+        );
+        for (d, e) in v.iter().zip([0.75, 0.75, 0.5, 0.5]) {
+            assert!((d - e).abs() < 1e-12, "{v:?}");
+        }
+        assert!(
+            face.residual(&kkt, &set, &prod, &mut rhs) <= 1e-12,
+            "{rhs:?}"
+        );
+        assert!(
+            (prod[4] - 1.5).abs() < 1e-12 && prod[5].abs() < 1e-12,
+            "{prod:?}"
+        );
     }
 
     #[test]
