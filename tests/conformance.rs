@@ -70,14 +70,14 @@ const FINDINGS: &[(&str, &str, &str, Finding, &str)] = &[
         "ct",
         "sqp",
         Finding::OtherObjective,
-        "the other of the two local optima (0.18122 vs Ipopt's 0.18010): the first step QPs are inconsistent, and a restoration QP that ends at its 50-iteration limit decides the basin; since the KKT solves are refined by GMRES the thesis grid (N_t = 32) reaches Ipopt's optimum instead",
+        "the other of the two local optima (0.18122 vs Ipopt's 0.18010): the first step QPs are inconsistent, and the restoration QPs decide the basin; on the thesis grid (N_t = 32) too since the pivoting factorisation is the default (0.17618 vs 0.17551; the unpivoted SuiteSparse LDL reaches Ipopt's there)",
     ),
     (
         "weightlifting",
         "cc",
         "sqp",
         Finding::OtherObjective,
-        "another local optimum, 22% above Ipopt's (3.076 vs 2.512), after 156 iterations, on the pivoting factorisation from iteration 53 (before a failed step QP switched to it: 2.723 after 161; before stalled QPs were ended: 2.095 after 167; before the GMRES refinement: 0.654 after 322)",
+        "another local optimum, 64% below Ipopt's (0.896 vs 2.512), on the pivoting factorisation, the default (on the unpivoted one until a failed step QP switched at iteration 53: 3.076 after 156 iterations; before that switch: 2.723 after 161; before stalled QPs were ended: 2.095 after 167; before the GMRES refinement: 0.654 after 322)",
     ),
 ];
 

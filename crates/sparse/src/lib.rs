@@ -109,15 +109,6 @@ pub enum Kind {
 }
 
 impl Kind {
-    /// The default: SuiteSparse where compiled in, else native.
-    pub fn default_available() -> Kind {
-        if cfg!(feature = "suitesparse") {
-            Kind::SuiteSparse
-        } else {
-            Kind::Native
-        }
-    }
-
     /// Every implementation compiled into this build.
     pub fn available() -> Vec<Kind> {
         let mut kinds = vec![Kind::Native, Kind::Multifrontal];

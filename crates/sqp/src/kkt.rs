@@ -296,6 +296,12 @@ impl Kkt {
         }
     }
 
+    /// Whether the factorisation in use pivots (and goes without the
+    /// static regularisation).
+    pub fn pivots(&self) -> bool {
+        self.kind.pivots()
+    }
+
     /// Replaces an unpivoted factorisation by the pivoting one
     /// ([`Kind::Multifrontal`]) without static regularisation, for the rest
     /// of the solve; false where it pivots already. The next

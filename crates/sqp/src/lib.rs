@@ -32,13 +32,15 @@
 //! and complementarity, the first and last divided by Ipopt's `s_d`, `s_c`)
 //! is below `tol`, so `tol` means what it means for Ipopt.
 //!
-//! The KKT systems go through [`sparse::Factor`]: Debian's SuiteSparse LDL
-//! with the `suitesparse` feature, the pure-Rust LDLᵀ otherwise (native
-//! option `linear_solver`). Both are unpivoted; a step QP that fails on
-//! them is solved again on the pure-Rust pivoting factorisation
-//! ([`sparse::MultifrontalLdl`]), which the rest of the solve keeps (native
-//! option `pivot_on_failure`). Every factorisation is timed
-//! ([`Sqp::solve_detailed`]).
+//! The KKT systems go through [`sparse::Factor`]: by default the pure-Rust
+//! pivoting multifrontal LDLᵀ ([`sparse::MultifrontalLdl`], in every
+//! build, so both builds take the same iterates; see
+//! [`DEFAULT_LINEAR_SOLVER`]), or with the native option
+//! `linear_solver` an unpivoted one: Debian's SuiteSparse LDL (the
+//! `suitesparse` feature) or the pure-Rust LDLᵀ. A step QP that fails on
+//! an unpivoted one is solved again on the pivoting one, which the rest of
+//! the solve keeps (native option `pivot_on_failure`). Every factorisation
+//! is timed ([`Sqp::solve_detailed`]).
 //!
 //! ```
 //! use nlp::{Solver, StatusKind};
@@ -68,7 +70,7 @@ use nlp::{
 };
 use sparse::Kind;
 
-pub use solve::{Exit, QpSolver, Settings};
+pub use solve::{Exit, QpSolver, Settings, DEFAULT_LINEAR_SOLVER};
 
 /// The backend's name, also its key in [`nlp::Options::native`].
 pub const BACKEND_NAME: &str = "sqp";
@@ -268,12 +270,10 @@ impl Solver for Sqp {
     }
 
     fn availability(&self) -> Availability {
-        let linear = match Kind::default_available() {
-            Kind::SuiteSparse => {
-                "SuiteSparse LDL 2.2 + AMD 2.4 (libsuitesparse-dev; linear_solver=native: pure-Rust LDLᵀ + AMD; the pivoting multifrontal LDLᵀ after a failed QP)"
-            }
-            Kind::Native => "pure-Rust LDLᵀ + AMD (the pivoting multifrontal LDLᵀ after a failed QP)",
-            Kind::Multifrontal => "pure-Rust multifrontal LDLᵀ (1×1/2×2 pivots) + AMD",
+        let linear = if Kind::available().contains(&Kind::SuiteSparse) {
+            "pure-Rust multifrontal LDLᵀ (1×1/2×2 pivots) + AMD (linear_solver=suitesparse: SuiteSparse LDL 2.2 + AMD 2.4, unpivoted, from libsuitesparse-dev; native: pure-Rust unpivoted LDLᵀ)"
+        } else {
+            "pure-Rust multifrontal LDLᵀ (1×1/2×2 pivots) + AMD (linear_solver=native: pure-Rust unpivoted LDLᵀ)"
         };
         Availability::Available {
             versions: format!("optcon SQP {}, {linear}", env!("CARGO_PKG_VERSION")),

@@ -13,7 +13,7 @@ use sparse::Kind;
 use crate::active::{self, ActiveSet};
 use crate::eval::{Evaluator, Scaling};
 use crate::filter::{Filter, Verdict};
-use crate::kkt::Kkt;
+use crate::kkt::{Kkt, DELTA_DUAL, DELTA_PRIMAL};
 use crate::qp::{self, QpProblem, QpResult};
 
 /// The settings of one solve (see [`crate::native_options`]).
@@ -159,6 +159,21 @@ fn solve_qp(
     (result, set)
 }
 
+/// The factorisation a solve starts on, in every build: the pivoting
+/// multifrontal LDLᵀ. Against the unpivoted SuiteSparse LDL (which the
+/// `suitesparse` feature makes available, `linear_solver=suitesparse`) it
+/// took the 22 thesis cases in 4.56 s against 11.21 s, with 5 955
+/// factorisations against 11 900, and every case converged with either
+/// (21 of 22; `bench --backend ipopt,sqp --option
+/// ipopt:bound_relax_factor=0`, with and without `--option
+/// sqp:linear_solver=multifrontal`); on the consistent gait's grids it was
+/// 1.1 to 3.6 times Ipopt's time against 1.9 to 12.1 (see vendor-notes.md,
+/// "The pivoting factorisation as the default"). The unpivoted ones need
+/// every leading pivot non-zero and lose digits on the late QPs' matrices,
+/// which are not quasi-definite; the refinement that recovers them grew
+/// with the grid.
+pub const DEFAULT_LINEAR_SOLVER: Kind = Kind::Multifrontal;
+
 impl Default for Settings {
     fn default() -> Settings {
         Settings {
@@ -167,7 +182,7 @@ impl Default for Settings {
             constr_viol_tol: 1e-4,
             max_iter: 3000,
             max_wall_time: None,
-            linear_solver: Kind::default_available(),
+            linear_solver: DEFAULT_LINEAR_SOLVER,
             qp_max_iter: 200,
             print_level: 0,
             qp_solver: QpSolver::Ipm,
@@ -1132,13 +1147,24 @@ fn convexify(
     let (n, m) = (kkt.n, kkt.m);
     // Variables on an active bound leave the null space the test asks
     // about; active inequality rows restrict it like equalities.
+    // The unpivoted factorisation tests the matrix with its static
+    // regularisation; a pivoting one is given the same, so that both ask
+    // one question. (Unregularised, a zero eigenvalue's sign is round-off:
+    // the muscle arm's redundant muscles failed the test at ρ = 1, the
+    // pivoting factorisation shifted by 1e-4 from the first iteration and
+    // its α_ct ended infeasible.)
+    let (dp, dd) = if kkt.pivots() {
+        (DELTA_PRIMAL, DELTA_DUAL)
+    } else {
+        (0.0, 0.0)
+    };
     let sigma: Vec<f64> = pinned
         .iter()
-        .map(|&p| if p { RELAXED } else { 0.0 })
+        .map(|&p| if p { RELAXED } else { dp })
         .collect();
     let relax: Vec<f64> = active_rows
         .iter()
-        .map(|&a| if a { 0.0 } else { RELAXED })
+        .map(|&a| if a { dd } else { RELAXED })
         .collect();
     let pd = |kkt: &mut Kkt, rho: f64, shift: f64, relax: &[f64]| {
         kkt.set_base(hess, shift, jac, rho);
