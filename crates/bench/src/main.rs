@@ -141,7 +141,7 @@ struct Scaling {
     /// part of `linear_solver_share`; the SQP).
     factorization_share: Vec<Option<f64>>,
     exponent: f64,
-    /// Seconds per factorisation of the KKT matrix at each grid, where the
+    /// Wall seconds per factorisation of the KKT matrix at each grid, where the
     /// backend counts them (the SQP: each of its iterations solves a QP
     /// with several, and how many depends on the path, so this is the
     /// linear algebra's own growth).

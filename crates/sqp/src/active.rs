@@ -153,12 +153,12 @@ impl Face<'_> {
     /// `v`'s base product in `prod`.
     ///
     /// The KKT solve ends at a componentwise backward error, which bounds
-    /// a row's residual by its terms `|K| |v|`: on the high jump (Hessian
-    /// entries near 1e7, steps of 8 to 32) that let free variables'
-    /// stationarity reach 1.7e-3 against a tolerance of 9.7e-5, and on the
-    /// pivoting factorisation its T = 0.4 s variants ended *acceptable*,
-    /// the SQP's dual infeasibility held at 1.04e-5 by those step QPs.
-    /// One correction brings it to 1e-7.
+    /// a row's residual by its terms `|K| |v|`: on the high jump (steps of
+    /// 8 to 32) that let free variables' stationarity reach 1.7e-3 against
+    /// a tolerance of 9.7e-5, and on the pivoting factorisation its
+    /// T = 0.4 s variants ended *acceptable*, the SQP's dual infeasibility
+    /// held at 1.04e-5 by those step QPs. One correction brought those
+    /// faces to 5e-8–3e-7 (vendor-notes.md).
     #[allow(clippy::too_many_arguments)]
     fn refine(
         &self,

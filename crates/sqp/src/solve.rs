@@ -1149,10 +1149,10 @@ fn convexify(
     // about; active inequality rows restrict it like equalities.
     // The unpivoted factorisation tests the matrix with its static
     // regularisation; a pivoting one is given the same, so that both ask
-    // one question. (Unregularised, a zero eigenvalue's sign is round-off:
-    // the muscle arm's redundant muscles failed the test at ρ = 1, the
-    // pivoting factorisation shifted by 1e-4 from the first iteration and
-    // its α_ct ended infeasible.)
+    // one question. (Unregularised, an eigenvalue at zero has the sign of
+    // its round-off: the muscle arm failed the test at ρ = 1 on the
+    // pivoting factorisation, was shifted by 1e-4 from the first iteration
+    // and its α_ct ended infeasible.)
     let (dp, dd) = if kkt.pivots() {
         (DELTA_PRIMAL, DELTA_DUAL)
     } else {
@@ -1184,7 +1184,7 @@ fn convexify(
         rho *= 10.0;
     }
     let null_space: Vec<f64> = (0..m)
-        .map(|i| if inequality[i] { relax[i] } else { 0.0 })
+        .map(|i| if inequality[i] { relax[i] } else { dd })
         .collect();
     if pd(kkt, RHO_MIN, 0.0, &null_space) {
         return Ok(Convexity {
