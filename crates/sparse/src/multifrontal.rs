@@ -297,7 +297,8 @@ fn amalgamate(sn: &Supernodes) -> Option<(Vec<usize>, Vec<usize>)> {
 struct FrontFactor {
     rows: Vec<usize>,
     nelim: usize,
-    /// `f × nelim`, column-major: column `j`'s rows `j + 1..f` are `L`'s.
+    /// `L`'s columns below the diagonal, one after the other: column `j`
+    /// holds the front's rows `j + 1..f`, so the solves read nothing else.
     l: Vec<f64>,
     /// `D`'s diagonal at the eliminated pivots.
     d: Vec<f64>,
@@ -850,7 +851,9 @@ impl MultifrontalLdl {
             fr.rows.clear();
             fr.rows.extend_from_slice(&rows);
             fr.l.clear();
-            fr.l.extend_from_slice(&a[..k * f]);
+            for j in 0..k {
+                fr.l.extend_from_slice(&a[j * f + j + 1..(j + 1) * f]);
+            }
             self.fronts[s] = fr;
             let cb = &mut self.contributions[s];
             cb.delayed = nfs - k;
@@ -895,12 +898,14 @@ impl Factor for MultifrontalLdl {
             }
             xf.clear();
             xf.extend(fr.rows.iter().map(|&g| x[g]));
+            let mut at = 0;
             for j in 0..fr.nelim {
+                let col = &fr.l[at..at + f - j - 1];
+                at += f - j - 1;
                 let xj = xf[j];
                 if xj == 0.0 {
                     continue;
                 }
-                let col = &fr.l[j * f + j + 1..(j + 1) * f];
                 for (v, l) in xf[j + 1..].iter_mut().zip(col) {
                     *v -= l * xj;
                 }
@@ -933,9 +938,10 @@ impl Factor for MultifrontalLdl {
             }
             xf.clear();
             xf.extend(fr.rows.iter().map(|&g| x[g]));
+            let mut at = fr.l.len();
             for j in (0..fr.nelim).rev() {
-                let col = &fr.l[j * f + j + 1..(j + 1) * f];
-                xf[j] -= dot(&xf[j + 1..], col);
+                at -= f - j - 1;
+                xf[j] -= dot(&xf[j + 1..], &fr.l[at..at + f - j - 1]);
             }
             for (&g, &v) in fr.rows[..fr.nelim].iter().zip(xf.iter()) {
                 x[g] = v;
@@ -947,13 +953,7 @@ impl Factor for MultifrontalLdl {
     }
 
     fn factor_nonzeros(&self) -> usize {
-        self.fronts
-            .iter()
-            .map(|fr| {
-                let (f, e) = (fr.rows.len(), fr.nelim);
-                e * f - e * (e + 1) / 2
-            })
-            .sum()
+        self.fronts.iter().map(|fr| fr.l.len()).sum()
     }
 }
 
