@@ -101,3 +101,53 @@ fn the_pure_rust_factorisation_takes_the_suitesparse_iterates() {
         }
     }
 }
+
+/// The two thesis cases that kept the pivoting factorisation from being the
+/// default end solved on it: the jump with T = 0.4 s ended *acceptable*
+/// while faces of the active-set QP were left inexact, and the muscle arm's
+/// α_ct *infeasible* while its convexity test ran without the unpivoted
+/// factorisations' static regularisation.
+#[test]
+fn the_cases_that_blocked_the_pivoting_default_end_solved_on_it() {
+    let jump = model("high_jump");
+    let nt = jump.problem.nt;
+    let sqp = solve_run(
+        &jump,
+        Some("T0.4"),
+        Criterion::Ct,
+        Backend::Sqp,
+        nt,
+        options(),
+    );
+    assert_eq!(
+        sqp.status, "solved",
+        "high_jump T0.4: {}",
+        sqp.status_message
+    );
+    if available_backends().contains(&Backend::Ipopt) {
+        let ipopt = solve_run(
+            &jump,
+            Some("T0.4"),
+            Criterion::Ct,
+            Backend::Ipopt,
+            nt,
+            options(),
+        );
+        assert!(ipopt.succeeded(), "high_jump T0.4: Ipopt {}", ipopt.status);
+        let rel = (sqp.objective - ipopt.objective).abs() / ipopt.objective.abs();
+        assert!(
+            rel <= 1e-6,
+            "high_jump T0.4: SQP {} against Ipopt {} ({rel:.1e})",
+            sqp.objective,
+            ipopt.objective
+        );
+    }
+    let arm = model("arm_sagittal_muscles");
+    let nt = arm.problem.nt;
+    let run = solve_run(&arm, None, Criterion::Ct, Backend::Sqp, nt, options());
+    assert_eq!(
+        run.status, "solved",
+        "arm_sagittal_muscles ct: {}",
+        run.status_message
+    );
+}
