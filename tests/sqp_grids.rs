@@ -27,8 +27,14 @@ fn check(name: &str, criterion: Criterion, nt: usize, max_iterations: usize) {
         "{what}: {} iterations",
         sqp.iterations
     );
+    agrees_with_ipopt(&what, &sqp, || solve(Backend::Ipopt, name, criterion, nt));
+}
+
+/// Where this build has Ipopt, its solve (`ipopt`) succeeds and the SQP's
+/// objective is within 1e-6 of its.
+fn agrees_with_ipopt(what: &str, sqp: &Run, ipopt: impl FnOnce() -> Run) {
     if available_backends().contains(&Backend::Ipopt) {
-        let ipopt = solve(Backend::Ipopt, name, criterion, nt);
+        let ipopt = ipopt();
         assert!(ipopt.succeeded(), "{what}: Ipopt {}", ipopt.status);
         let rel = (sqp.objective - ipopt.objective).abs() / ipopt.objective.abs();
         assert!(
@@ -124,24 +130,16 @@ fn the_cases_that_blocked_the_pivoting_default_end_solved_on_it() {
         "high_jump T0.4: {}",
         sqp.status_message
     );
-    if available_backends().contains(&Backend::Ipopt) {
-        let ipopt = solve_run(
+    agrees_with_ipopt("high_jump T0.4", &sqp, || {
+        solve_run(
             &jump,
             Some("T0.4"),
             Criterion::Ct,
             Backend::Ipopt,
             nt,
             options(),
-        );
-        assert!(ipopt.succeeded(), "high_jump T0.4: Ipopt {}", ipopt.status);
-        let rel = (sqp.objective - ipopt.objective).abs() / ipopt.objective.abs();
-        assert!(
-            rel <= 1e-6,
-            "high_jump T0.4: SQP {} against Ipopt {} ({rel:.1e})",
-            sqp.objective,
-            ipopt.objective
-        );
-    }
+        )
+    });
     let arm = model("arm_sagittal_muscles");
     let nt = arm.problem.nt;
     let run = solve_run(&arm, None, Criterion::Ct, Backend::Sqp, nt, options());

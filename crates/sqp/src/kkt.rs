@@ -252,6 +252,29 @@ impl Kkt {
     /// Factorises the base plus `diag(σ) ⊕ −diag(dual)` (σ on free primal
     /// variables only), with the static regularisation added.
     pub fn factor(&mut self, sigma: &[f64], dual: &[f64]) -> Result<Inertia, FactorError> {
+        self.factor_with(sigma, dual, false)
+    }
+
+    /// As [`Kkt::factor`], for a test of the inertia: a pivoting
+    /// factorisation is given the unpivoted ones' static regularisation
+    /// too, so that both answer one question. (Unregularised, an eigenvalue
+    /// at zero has the sign of its round-off: the muscle arm failed the
+    /// convexity test at ρ = 1 on the pivoting factorisation, was shifted
+    /// by 1e-4 from the first iteration and its α_ct ended infeasible.)
+    pub fn factor_for_inertia(
+        &mut self,
+        sigma: &[f64],
+        dual: &[f64],
+    ) -> Result<Inertia, FactorError> {
+        self.factor_with(sigma, dual, true)
+    }
+
+    fn factor_with(
+        &mut self,
+        sigma: &[f64],
+        dual: &[f64],
+        for_inertia: bool,
+    ) -> Result<Inertia, FactorError> {
         self.exact.copy_from_slice(&self.base);
         for j in 0..self.n {
             if !self.fixed[j] {
@@ -262,12 +285,12 @@ impl Kkt {
             self.exact[self.pattern.diagonal(self.n + i)] = -dual[i];
         }
         self.work.copy_from_slice(&self.exact);
-        let delta_primal = if self.kind.pivots() {
-            0.0
-        } else {
-            DELTA_PRIMAL
+        let (delta_primal, delta_dual) = match (self.kind.pivots(), for_inertia) {
+            (false, _) => (DELTA_PRIMAL, self.dual_reg),
+            (true, false) => (0.0, self.dual_reg),
+            (true, true) => (DELTA_PRIMAL, self.dual_reg + DELTA_DUAL),
         };
-        self.regularise(delta_primal, self.dual_reg);
+        self.regularise(delta_primal, delta_dual);
         let start = Instant::now();
         let mut result = self.factor.factor(&self.work);
         self.factorizations += 1;
@@ -294,12 +317,6 @@ impl Kkt {
         for i in 0..self.m {
             self.work[self.pattern.diagonal(self.n + i)] -= delta_dual;
         }
-    }
-
-    /// Whether the factorisation in use pivots (and goes without the
-    /// static regularisation).
-    pub fn pivots(&self) -> bool {
-        self.kind.pivots()
     }
 
     /// Replaces an unpivoted factorisation by the pivoting one

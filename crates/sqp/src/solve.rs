@@ -13,7 +13,7 @@ use sparse::Kind;
 use crate::active::{self, ActiveSet};
 use crate::eval::{Evaluator, Scaling};
 use crate::filter::{Filter, Verdict};
-use crate::kkt::{Kkt, DELTA_DUAL, DELTA_PRIMAL};
+use crate::kkt::Kkt;
 use crate::qp::{self, QpProblem, QpResult};
 
 /// The settings of one solve (see [`crate::native_options`]).
@@ -166,9 +166,10 @@ fn solve_qp(
 /// factorisations against 11 900, and every case converged with either
 /// (21 of 22; `bench --backend ipopt,sqp --option
 /// ipopt:bound_relax_factor=0`, with and without `--option
-/// sqp:linear_solver=multifrontal`); on the consistent gait's grids it was
-/// 1.1 to 3.6 times Ipopt's time against 1.9 to 12.1 (see vendor-notes.md,
-/// "The pivoting factorisation as the default"). The unpivoted ones need
+/// sqp:linear_solver=multifrontal`); on the consistent gait's grids
+/// (N_t = 32 … 512) it was 1.1 to 4.4 times Ipopt's time, against 1.9 to
+/// 12.1 for SuiteSparse's in an earlier run (see vendor-notes.md, "The
+/// pivoting factorisation as the default"). The unpivoted ones need
 /// every leading pivot non-zero and lose digits on the late QPs' matrices,
 /// which are not quasi-definite; the refinement that recovers them grew
 /// with the grid.
@@ -1147,28 +1148,17 @@ fn convexify(
     let (n, m) = (kkt.n, kkt.m);
     // Variables on an active bound leave the null space the test asks
     // about; active inequality rows restrict it like equalities.
-    // The unpivoted factorisation tests the matrix with its static
-    // regularisation; a pivoting one is given the same, so that both ask
-    // one question. (Unregularised, an eigenvalue at zero has the sign of
-    // its round-off: the muscle arm failed the test at ρ = 1 on the
-    // pivoting factorisation, was shifted by 1e-4 from the first iteration
-    // and its α_ct ended infeasible.)
-    let (dp, dd) = if kkt.pivots() {
-        (DELTA_PRIMAL, DELTA_DUAL)
-    } else {
-        (0.0, 0.0)
-    };
     let sigma: Vec<f64> = pinned
         .iter()
-        .map(|&p| if p { RELAXED } else { dp })
+        .map(|&p| if p { RELAXED } else { 0.0 })
         .collect();
     let relax: Vec<f64> = active_rows
         .iter()
-        .map(|&a| if a { dd } else { RELAXED })
+        .map(|&a| if a { 0.0 } else { RELAXED })
         .collect();
     let pd = |kkt: &mut Kkt, rho: f64, shift: f64, relax: &[f64]| {
         kkt.set_base(hess, shift, jac, rho);
-        matches!(kkt.factor(&sigma, relax), Ok(i) if i.positive == n && i.negative == m)
+        matches!(kkt.factor_for_inertia(&sigma, relax), Ok(i) if i.positive == n && i.negative == m)
     };
     let (last_rho, last_shift) = (last.rho, last.shift);
     // Try a smaller augmentation than last time first, so ρ can come down.
@@ -1184,7 +1174,7 @@ fn convexify(
         rho *= 10.0;
     }
     let null_space: Vec<f64> = (0..m)
-        .map(|i| if inequality[i] { relax[i] } else { dd })
+        .map(|i| if inequality[i] { relax[i] } else { 0.0 })
         .collect();
     if pd(kkt, RHO_MIN, 0.0, &null_space) {
         return Ok(Convexity {
