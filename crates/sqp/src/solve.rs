@@ -484,6 +484,8 @@ pub(crate) fn solve(
     let mut last_convex = Convexity::START;
     let mut step_norm = f64::NAN;
     let mut qp_tol = f64::INFINITY;
+    // The QPs' box, in units of 1 + |x_j| (see BOX_GROWTH).
+    let mut box_scale = BOX;
     // The active set of the last step's QP, the next one's first guess.
     let mut guess: Option<ActiveSet> = None;
     let mut solved_one = false;
@@ -606,7 +608,7 @@ pub(crate) fn solve(
         // The QP's data.
         eval_or_fail!(eval.hessian(&s.x, &lambda, &mut hess));
         for j in 0..n {
-            let radius = BOX * (1.0 + s.x[j].abs());
+            let radius = box_scale * (1.0 + s.x[j].abs());
             d_lo[j] = (data.x_lower[j] - s.x[j]).max(-radius);
             d_up[j] = (data.x_upper[j] - s.x[j]).min(radius);
         }
@@ -633,6 +635,7 @@ pub(crate) fn solve(
         // The QP step, then the filter line search with one second-order
         // correction; restoration when the QP fails or no step is accepted.
         let mut taken: Option<(f64, Vec<f64>, QpResult, Option<ActiveSet>)> = None;
+        let mut regular = false;
         let mut trial_error: Option<String> = None;
         let mut qp_failure: Option<String> = None;
         if !restoring {
@@ -806,6 +809,7 @@ pub(crate) fn solve(
                         }
                         trial.f = f_t;
                         taken = Some((alpha, qp.d.clone(), qp.clone(), qp_set.clone()));
+                        regular = true;
                         break;
                     }
                     if alpha == 1.0 && !tried_soc && theta_t >= viol_l1 && theta_t.is_finite() {
@@ -846,6 +850,7 @@ pub(crate) fn solve(
                                 }
                                 trial.f = f_s;
                                 taken = Some((1.0, soc.d.clone(), soc, soc_set));
+                                regular = true;
                                 break;
                             }
                         }
@@ -1024,6 +1029,17 @@ pub(crate) fn solve(
             }
         }
         let (alpha, step, multipliers, set) = taken.expect("a step or an early return");
+        if regular {
+            let before = box_scale;
+            box_scale = next_box(
+                box_scale,
+                alpha,
+                reached_box(&step, &d_lo, &d_up, &s.x, data),
+            );
+            if settings.print_level > 1 && box_scale != before {
+                println!("     box: {before:.1e} -> {box_scale:.1e} (times 1 + |x|)");
+            }
+        }
         guess = set;
         step_norm = alpha * inf_norm(&step);
         if settings.print_level > 1 {
@@ -1202,9 +1218,50 @@ fn convexify(
     Err("the Hessian could not be made positive definite (shift above 1e40)".into())
 }
 
-/// The box `|d_j| ≤ BOX (1 + |x_j|)` of every QP: keeps the QP bounded and
-/// the interior-point iterates well centred; inactive near a solution.
+/// The box `|d_j| ≤ r (1 + |x_j|)` of every QP starts at `r = BOX`: it
+/// keeps the QP bounded and the interior-point iterates well centred, and
+/// is inactive near a solution. See [`BOX_GROWTH`].
 const BOX: f64 = 1.0;
+
+/// The factor the box grows by after a full step that reached it, and
+/// shrinks by (to [`BOX`] at least) after a step the line search cut
+/// short; restoration steps leave it as it is. A box fixed at `BOX` held
+/// the consistent gait's ankle torque to steps of 2 at a few stations per
+/// iteration for 12 iterations at N_t = 128: 21 SQP iterations and 575
+/// factorisations. Grown this way the gait at N_t = 32 … 512 took 7 to 10
+/// iterations instead of 8 to 21 and 1 188 factorisations instead of
+/// 2 022, in 13.4 s instead of 21.7 s, and the high jump's four variants
+/// 12 or 13 instead of 25 to 30; fixed at 10 (or 100), the gait at 128
+/// took 11 iterations, but three of the jump's variants ended infeasible
+/// (or in numerical trouble) and weightlifting α_cc took 2 367 iterations
+/// (`bench --backend sqp`, with `--grid`; growth 4 took the thesis cases
+/// in fewer factorisations, 5 120 against 5 695, but the sagittal arm's
+/// α_cc in 19 iterations instead of 12).
+const BOX_GROWTH: f64 = 2.0;
+
+/// The largest box, in units of `1 + |x_j|`.
+const BOX_MAX: f64 = 100.0;
+
+/// Whether a step reached the box: some component at its edge where the
+/// box, not the variable's own bound, limits it.
+fn reached_box(step: &[f64], d_lo: &[f64], d_up: &[f64], x: &[f64], data: &ProblemData) -> bool {
+    (0..step.len()).any(|j| {
+        let boxed_lo = d_lo[j] > data.x_lower[j] - x[j];
+        let boxed_up = d_up[j] < data.x_upper[j] - x[j];
+        (boxed_lo && step[j] <= 0.999 * d_lo[j]) || (boxed_up && step[j] >= 0.999 * d_up[j])
+    })
+}
+
+/// The box after a step of length `alpha` (see [`BOX_GROWTH`]).
+fn next_box(scale: f64, alpha: f64, reached: bool) -> f64 {
+    if alpha < 1.0 {
+        (scale / BOX_GROWTH).max(BOX)
+    } else if reached {
+        (scale * BOX_GROWTH).min(BOX_MAX)
+    } else {
+        scale
+    }
+}
 
 /// The least ℓ1 penalty of an elastic step QP (scaled units).
 const ELASTIC_MIN: f64 = 1e2;
