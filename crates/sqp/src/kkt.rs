@@ -252,21 +252,25 @@ impl Kkt {
     /// Factorises the base plus `diag(σ) ⊕ −diag(dual)` (σ on free primal
     /// variables only), with the static regularisation added.
     pub fn factor(&mut self, sigma: &[f64], dual: &[f64]) -> Result<Inertia, FactorError> {
-        self.factor_with(sigma, dual, false)
+        self.factor_with(sigma, dual, false, None)
     }
 
     /// As [`Kkt::factor`], for a test of the inertia: a pivoting
     /// factorisation is given the unpivoted ones' static regularisation
-    /// too, so that both answer one question. (Unregularised, an eigenvalue
-    /// at zero has the sign of its round-off: the muscle arm failed the
-    /// convexity test at ρ = 1 on the pivoting factorisation, was shifted
-    /// by 1e-4 from the first iteration and its α_ct ended infeasible.)
+    /// too, so that both answer one question, except on the rows marked in
+    /// `exact_rows`. (Unregularised, an eigenvalue at zero has the sign of
+    /// its round-off: the muscle arm failed the convexity test at ρ = 1 on
+    /// the pivoting factorisation, was shifted by 1e-4 from the first
+    /// iteration and its α_ct ended infeasible. Regularised, an equality
+    /// row's −1e-10 stands for a penalty of 1e10 on it, too weak against
+    /// the curvature of a point far from feasible: see `convexify`.)
     pub fn factor_for_inertia(
         &mut self,
         sigma: &[f64],
         dual: &[f64],
+        exact_rows: &[bool],
     ) -> Result<Inertia, FactorError> {
-        self.factor_with(sigma, dual, true)
+        self.factor_with(sigma, dual, true, Some(exact_rows))
     }
 
     fn factor_with(
@@ -274,6 +278,7 @@ impl Kkt {
         sigma: &[f64],
         dual: &[f64],
         for_inertia: bool,
+        exact_rows: Option<&[bool]>,
     ) -> Result<Inertia, FactorError> {
         self.exact.copy_from_slice(&self.base);
         for j in 0..self.n {
@@ -291,6 +296,12 @@ impl Kkt {
             (true, true) => (DELTA_PRIMAL, self.dual_reg + DELTA_DUAL),
         };
         self.regularise(delta_primal, delta_dual);
+        if let (true, Some(rows)) = (self.kind.pivots(), exact_rows) {
+            for i in (0..self.m).filter(|&i| rows[i]) {
+                self.work[self.pattern.diagonal(self.n + i)] =
+                    self.exact[self.pattern.diagonal(self.n + i)] - self.dual_reg;
+            }
+        }
         let start = Instant::now();
         let mut result = self.factor.factor(&self.work);
         self.factorizations += 1;

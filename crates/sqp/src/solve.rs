@@ -1172,15 +1172,16 @@ fn convexify(
         .iter()
         .map(|&a| if a { 0.0 } else { RELAXED })
         .collect();
-    let pd = |kkt: &mut Kkt, rho: f64, shift: f64, relax: &[f64]| {
+    let pd = |kkt: &mut Kkt, rho: f64, shift: f64, relax: &[f64], exact: &[bool]| {
         kkt.set_base(hess, shift, jac, rho);
-        matches!(kkt.factor_for_inertia(&sigma, relax), Ok(i) if i.positive == n && i.negative == m)
+        matches!(kkt.factor_for_inertia(&sigma, relax, exact), Ok(i) if i.positive == n && i.negative == m)
     };
+    let regularised = vec![false; m];
     let (last_rho, last_shift) = (last.rho, last.shift);
     // Try a smaller augmentation than last time first, so ρ can come down.
     let mut rho = (last_rho / 10.0).max(RHO_MIN);
     while rho <= RHO_MAX {
-        if pd(kkt, rho, 0.0, &relax) {
+        if pd(kkt, rho, 0.0, &relax, &regularised) {
             return Ok(Convexity {
                 rho,
                 shift: 0.0,
@@ -1192,7 +1193,14 @@ fn convexify(
     let null_space: Vec<f64> = (0..m)
         .map(|i| if inequality[i] { relax[i] } else { 0.0 })
         .collect();
-    if pd(kkt, RHO_MIN, 0.0, &null_space) {
+    // The equality rows without the pivoting factorisation's static
+    // regularisation: with it, the consistent gait at N_t = 2048 failed
+    // this test at its fourth iterate (dual infeasibility 7.5e6), was
+    // shifted by 1e8, and every later step QP's multipliers diverged:
+    // *infeasible* after 87 iterations, where unregularised it passed and
+    // the gait was solved in 16.
+    let equality: Vec<bool> = inequality.iter().map(|&q| !q).collect();
+    if pd(kkt, RHO_MIN, 0.0, &null_space, &equality) {
         return Ok(Convexity {
             rho: RHO_MIN,
             shift: 0.0,
@@ -1206,7 +1214,7 @@ fn convexify(
         1e-4
     };
     while shift <= 1e40 {
-        if pd(kkt, rho, shift, &relax) {
+        if pd(kkt, rho, shift, &relax, &regularised) {
             return Ok(Convexity {
                 rho,
                 shift,
