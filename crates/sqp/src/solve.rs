@@ -486,6 +486,8 @@ pub(crate) fn solve(
     let mut qp_tol = f64::INFINITY;
     // The QPs' box, in units of 1 + |x_j| (see BOX_GROWTH).
     let mut box_scale = BOX;
+    // Whether the last regular step was a full one that reached the box.
+    let mut reached_last = false;
     // The active set of the last step's QP, the next one's first guess.
     let mut guess: Option<ActiveSet> = None;
     let mut solved_one = false;
@@ -1031,11 +1033,9 @@ pub(crate) fn solve(
         let (alpha, step, multipliers, set) = taken.expect("a step or an early return");
         if regular {
             let before = box_scale;
-            box_scale = next_box(
-                box_scale,
-                alpha,
-                reached_box(&step, &d_lo, &d_up, &s.x, data),
-            );
+            let reached = reached_box(&step, &d_lo, &d_up, &s.x, data);
+            box_scale = next_box(box_scale, alpha, reached && reached_last);
+            reached_last = reached && alpha == 1.0;
             if settings.print_level > 1 && box_scale != before {
                 println!("     box: {before:.1e} -> {box_scale:.1e} (times 1 + |x|)");
             }
@@ -1231,20 +1231,23 @@ fn convexify(
 /// is inactive near a solution. See [`BOX_GROWTH`].
 const BOX: f64 = 1.0;
 
-/// The factor the box grows by after a full step that reached it, and
-/// shrinks by (to [`BOX`] at least) after a step the line search cut
-/// short; restoration steps leave it as it is. A box fixed at `BOX` held
-/// the consistent gait's ankle torque to steps of 2 at a few stations per
-/// iteration for 12 iterations at N_t = 128: 21 SQP iterations and 575
-/// factorisations. Grown this way the gait at N_t = 32 … 512 took 7 to 10
-/// iterations instead of 8 to 21 and 1 188 factorisations instead of
-/// 2 022, in 13.4 s instead of 21.7 s, and the high jump's four variants
-/// 12 or 13 instead of 25 to 30; fixed at 10 (or 100), the gait at 128
+/// The factor the box grows by after the second full step in a row that
+/// reached it, and shrinks by (to [`BOX`] at least) after a step the line
+/// search cut short; restoration steps leave it as it is.
+///
+/// A box fixed at `BOX` held the consistent gait's ankle torque to steps
+/// of 2 at a few stations per iteration for 12 iterations at N_t = 128:
+/// 21 SQP iterations and 575 factorisations. Grown this way the gait at
+/// N_t = 32 … 512 took 7 to 11 iterations instead of 8 to 21 and 1 272
+/// factorisations instead of 2 022, and the high jump's four variants 12
+/// or 13 instead of 25 to 30 (`bench --backend sqp`, with `--grid`).
+/// Grown after every full step that reached it, the gait took 1 188, but
+/// the sagittal arm's α_cc at N_t = 2048 404 instead of 312 (a 69-iteration
+/// step QP after the first growth); fixed at 10 (or 100), the gait at 128
 /// took 11 iterations, but three of the jump's variants ended infeasible
-/// (or in numerical trouble) and weightlifting α_cc took 2 367 iterations
-/// (`bench --backend sqp`, with `--grid`; growth 4 took the thesis cases
-/// in fewer factorisations, 5 120 against 5 695, but the sagittal arm's
-/// α_cc in 19 iterations instead of 12).
+/// (or in numerical trouble) and weightlifting α_cc took 2 367 iterations;
+/// growth 4 took the sagittal arm's α_cc at N_t = 32 in 19 iterations
+/// instead of 12.
 const BOX_GROWTH: f64 = 2.0;
 
 /// The largest box, in units of `1 + |x_j|`.

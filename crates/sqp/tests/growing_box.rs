@@ -1,8 +1,8 @@
-//! The QPs' box `|d| ≤ r (1 + |x|)` grows after full steps that reach it.
-//! min (x − 1000)² from x₀ = 0 has no constraint to stop its Newton step of
-//! 1000, so every step reaches the box: at a box fixed at r = 1 the iterates
-//! would be 1, 3, 7, …, 511 and 1000, ten steps; doubling r after each
-//! one, 1, 5, 29, 269 and 1000, five.
+//! The QPs' box `|d| ≤ r (1 + |x|)` grows after two full steps in a row
+//! that reach it. min (x − 1000)² from x₀ = 0 has no constraint to stop its
+//! Newton step of 1000, so every step reaches the box: at a box fixed at
+//! r = 1 the iterates would be 1, 3, 7, …, 511 and 1000, ten steps; with r
+//! doubled from the second step on, 1, 3, 11, 59, 539 and 1000, six.
 
 use nlp::{EvalError, Nlp, Options, Solver, StatusKind};
 
@@ -59,6 +59,6 @@ fn a_far_optimum_is_reached_as_the_box_grows() {
     let s = sqp::Sqp.solve(&FarOptimum, &Options::default()).unwrap();
     assert_eq!(s.status.kind, StatusKind::Solved, "{:?}", s.status);
     assert!((s.x[0] - 1000.0).abs() < 1e-6, "x = {}", s.x[0]);
-    // Five steps to the optimum (a fixed box takes ten).
+    // Six steps to the optimum (a fixed box takes ten).
     assert!(s.iterations <= 6, "{} iterations", s.iterations);
 }
