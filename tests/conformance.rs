@@ -74,10 +74,17 @@ const FINDINGS: &[(&str, &str, &str, Finding, &str)] = &[
     ),
     (
         "weightlifting",
+        "ct",
+        "sqp",
+        Finding::OtherObjective,
+        "the degenerate Π_ct = 0 optimum that SLSQP finds too, Ipopt a local one at 1.28; since the QPs' box grows after full steps that reach it (with the box fixed, Ipopt's 1.28)",
+    ),
+    (
+        "weightlifting",
         "cc",
         "sqp",
         Finding::OtherObjective,
-        "another local optimum, 64% below Ipopt's (0.896 vs 2.512), on the pivoting factorisation, the default (on the unpivoted one until a failed step QP switched at iteration 53: 3.076 after 156 iterations; before that switch: 2.723 after 161; before stalled QPs were ended: 2.095 after 167; before the GMRES refinement: 0.654 after 322)",
+        "another local optimum, 67% below Ipopt's (0.840 vs 2.512), on the pivoting factorisation, the default, with the growing box (0.896 with the box fixed; on the unpivoted one until a failed step QP switched at iteration 53: 3.076 after 156 iterations; before that switch: 2.723 after 161; before stalled QPs were ended: 2.095 after 167; before the GMRES refinement: 0.654 after 322)",
     ),
 ];
 
