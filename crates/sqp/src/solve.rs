@@ -160,7 +160,8 @@ fn solve_qp(
 }
 
 /// The factorisation a solve starts on, in every build: the pivoting
-/// multifrontal LDLᵀ. Against the unpivoted SuiteSparse LDL (which the
+/// multifrontal LDLᵀ. Before the QPs' box grew (`BOX_GROWTH`), against
+/// the unpivoted SuiteSparse LDL (which the
 /// `suitesparse` feature makes available, `linear_solver=suitesparse`) it
 /// took the 22 thesis cases in 4.56 s against 11.21 s, with 5 955
 /// factorisations against 11 900, and every case converged with either
