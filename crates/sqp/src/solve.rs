@@ -1177,12 +1177,12 @@ fn convexify(
         kkt.set_base(hess, shift, jac, rho);
         matches!(kkt.factor_for_inertia(&sigma, relax, exact), Ok(i) if i.positive == n && i.negative == m)
     };
-    let regularised = vec![false; m];
+    let all_regularised = vec![false; m];
     let (last_rho, last_shift) = (last.rho, last.shift);
     // Try a smaller augmentation than last time first, so ρ can come down.
     let mut rho = (last_rho / 10.0).max(RHO_MIN);
     while rho <= RHO_MAX {
-        if pd(kkt, rho, 0.0, &relax, &regularised) {
+        if pd(kkt, rho, 0.0, &relax, &all_regularised) {
             return Ok(Convexity {
                 rho,
                 shift: 0.0,
@@ -1215,7 +1215,7 @@ fn convexify(
         1e-4
     };
     while shift <= 1e40 {
-        if pd(kkt, rho, shift, &relax, &regularised) {
+        if pd(kkt, rho, shift, &relax, &all_regularised) {
             return Ok(Convexity {
                 rho,
                 shift,
@@ -1245,8 +1245,9 @@ const BOX: f64 = 1.0;
 /// Grown after every full step that reached it, the gait took 1 188, but
 /// the sagittal arm's α_cc at N_t = 2048 404 instead of 312 (a 69-iteration
 /// step QP after the first growth); fixed at 10 (or 100), the gait at 128
-/// took 11 iterations, but three of the jump's variants ended infeasible
-/// (or in numerical trouble) and weightlifting α_cc took 2 367 iterations;
+/// took 11 iterations, but all four of the jump's variants ended
+/// infeasible (or three in numerical trouble) and weightlifting α_cc took
+/// 2 367 iterations (or ended in numerical trouble);
 /// growth 4 took the sagittal arm's α_cc at N_t = 32 in 19 iterations
 /// instead of 12.
 const BOX_GROWTH: f64 = 2.0;
