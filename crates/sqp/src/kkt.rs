@@ -257,20 +257,20 @@ impl Kkt {
 
     /// As [`Kkt::factor`], for a test of the inertia: a pivoting
     /// factorisation is given the unpivoted ones' static regularisation
-    /// too, so that both answer one question, except on the rows marked in
-    /// `exact_rows`. (Unregularised, an eigenvalue at zero has the sign of
-    /// its round-off: the muscle arm failed the convexity test at ρ = 1 on
-    /// the pivoting factorisation, was shifted by 1e-4 from the first
-    /// iteration and its α_ct ended infeasible. Regularised, an equality
-    /// row's −1e-10 stands for a penalty of 1e10 on it, too weak against
-    /// the curvature of a point far from feasible: see `convexify`.)
+    /// too, so that both answer one question, on the rows marked in
+    /// `static_rows` (all where `None`). (Unregularised, an eigenvalue at
+    /// zero has the sign of its round-off: the muscle arm failed the
+    /// convexity test at ρ = 1 on the pivoting factorisation, was shifted
+    /// by 1e-4 from the first iteration and its α_ct ended infeasible. On
+    /// equality rows the regularisation made the consistent gait at
+    /// N_t = 2048 fail the null-space test: see `convexify`.)
     pub fn factor_for_inertia(
         &mut self,
         sigma: &[f64],
         dual: &[f64],
-        exact_rows: &[bool],
+        static_rows: Option<&[bool]>,
     ) -> Result<Inertia, FactorError> {
-        self.factor_with(sigma, dual, true, Some(exact_rows))
+        self.factor_with(sigma, dual, true, static_rows)
     }
 
     fn factor_with(
@@ -278,7 +278,7 @@ impl Kkt {
         sigma: &[f64],
         dual: &[f64],
         for_inertia: bool,
-        exact_rows: Option<&[bool]>,
+        static_rows: Option<&[bool]>,
     ) -> Result<Inertia, FactorError> {
         self.exact.copy_from_slice(&self.base);
         for j in 0..self.n {
@@ -290,18 +290,21 @@ impl Kkt {
             self.exact[self.pattern.diagonal(self.n + i)] = -dual[i];
         }
         self.work.copy_from_slice(&self.exact);
-        let (delta_primal, delta_dual) = match (self.kind.pivots(), for_inertia) {
-            (false, _) => (DELTA_PRIMAL, self.dual_reg),
-            (true, false) => (0.0, self.dual_reg),
-            (true, true) => (DELTA_PRIMAL, self.dual_reg + DELTA_DUAL),
+        let pivots = self.kind.pivots();
+        let delta_primal = if pivots && !for_inertia {
+            0.0
+        } else {
+            DELTA_PRIMAL
         };
-        self.regularise(delta_primal, delta_dual);
-        if let (true, Some(rows)) = (self.kind.pivots(), exact_rows) {
-            for i in (0..self.m).filter(|&i| rows[i]) {
-                self.work[self.pattern.diagonal(self.n + i)] =
-                    self.exact[self.pattern.diagonal(self.n + i)] - self.dual_reg;
+        let reg = self.dual_reg;
+        let static_dual = |i: usize| pivots && for_inertia && static_rows.is_none_or(|r| r[i]);
+        self.regularise(delta_primal, |i| {
+            if static_dual(i) {
+                reg + DELTA_DUAL
+            } else {
+                reg
             }
-        }
+        });
         let start = Instant::now();
         let mut result = self.factor.factor(&self.work);
         self.factorizations += 1;
@@ -309,7 +312,7 @@ impl Kkt {
         // singular matrix (dependent rows on a face, say); such a matrix is
         // factorised again with the unpivoted one's static regularisation.
         if result.is_err() && self.kind.pivots() && self.dual_reg == 0.0 {
-            self.regularise(DELTA_PRIMAL, DELTA_DUAL);
+            self.regularise(DELTA_PRIMAL, |_| DELTA_DUAL);
             result = self.factor.factor(&self.work);
             self.factorizations += 1;
         }
@@ -320,13 +323,13 @@ impl Kkt {
     }
 
     /// Adds `delta_primal` to the free variables' diagonal of the matrix to
-    /// factorise and `−delta_dual` to its dual diagonal.
-    fn regularise(&mut self, delta_primal: f64, delta_dual: f64) {
+    /// factorise and `−delta_dual(i)` to row `i`'s dual diagonal.
+    fn regularise(&mut self, delta_primal: f64, delta_dual: impl Fn(usize) -> f64) {
         for j in (0..self.n).filter(|&j| !self.fixed[j]) {
             self.work[self.pattern.diagonal(j)] += delta_primal;
         }
         for i in 0..self.m {
-            self.work[self.pattern.diagonal(self.n + i)] -= delta_dual;
+            self.work[self.pattern.diagonal(self.n + i)] -= delta_dual(i);
         }
     }
 

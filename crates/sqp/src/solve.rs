@@ -1173,16 +1173,15 @@ fn convexify(
         .iter()
         .map(|&a| if a { 0.0 } else { RELAXED })
         .collect();
-    let pd = |kkt: &mut Kkt, rho: f64, shift: f64, relax: &[f64], exact: &[bool]| {
+    let pd = |kkt: &mut Kkt, rho: f64, shift: f64, relax: &[f64], static_rows: Option<&[bool]>| {
         kkt.set_base(hess, shift, jac, rho);
-        matches!(kkt.factor_for_inertia(&sigma, relax, exact), Ok(i) if i.positive == n && i.negative == m)
+        matches!(kkt.factor_for_inertia(&sigma, relax, static_rows), Ok(i) if i.positive == n && i.negative == m)
     };
-    let all_regularised = vec![false; m];
     let (last_rho, last_shift) = (last.rho, last.shift);
     // Try a smaller augmentation than last time first, so ρ can come down.
     let mut rho = (last_rho / 10.0).max(RHO_MIN);
     while rho <= RHO_MAX {
-        if pd(kkt, rho, 0.0, &relax, &all_regularised) {
+        if pd(kkt, rho, 0.0, &relax, None) {
             return Ok(Convexity {
                 rho,
                 shift: 0.0,
@@ -1194,14 +1193,15 @@ fn convexify(
     let null_space: Vec<f64> = (0..m)
         .map(|i| if inequality[i] { relax[i] } else { 0.0 })
         .collect();
-    // The equality rows without the pivoting factorisation's static
-    // regularisation: with it, the consistent gait at N_t = 2048 failed
-    // this test at its fourth iterate (dual infeasibility 7.5e6), was
-    // shifted by 1e8, and every later step QP's multipliers diverged:
-    // *infeasible* after 87 iterations, where unregularised it passed and
-    // the gait was solved in 16.
-    let equality: Vec<bool> = inequality.iter().map(|&q| !q).collect();
-    if pd(kkt, RHO_MIN, 0.0, &null_space, &equality) {
+    // The static regularisation on the inequality rows only, not on the
+    // equality rows: with it there too, the consistent gait at N_t = 2048
+    // failed this test at its fourth iterate (dual infeasibility 7.5e6),
+    // was shifted by 1e8, the step QPs' multipliers diverged at their
+    // starting points (every one up to iteration 24, where the print
+    // ended), and it ended *infeasible* after 87 iterations; without, the
+    // test passed there (a build before the regularisation) and the gait
+    // is solved in 12.
+    if pd(kkt, RHO_MIN, 0.0, &null_space, Some(inequality)) {
         return Ok(Convexity {
             rho: RHO_MIN,
             shift: 0.0,
@@ -1215,7 +1215,7 @@ fn convexify(
         1e-4
     };
     while shift <= 1e40 {
-        if pd(kkt, rho, shift, &relax, &all_regularised) {
+        if pd(kkt, rho, shift, &relax, None) {
             return Ok(Convexity {
                 rho,
                 shift,
@@ -1236,9 +1236,10 @@ const BOX: f64 = 1.0;
 /// reached it, and shrinks by (to [`BOX`] at least) after a step the line
 /// search cut short; restoration steps leave it as it is.
 ///
-/// A box fixed at `BOX` held the consistent gait's ankle torque to steps
-/// of 2 at a few stations per iteration for 12 iterations at N_t = 128:
-/// 21 SQP iterations and 575 factorisations. Grown this way the gait at
+/// With the box fixed at `BOX`, the consistent gait's steps at N_t = 128
+/// were the ankle torque's, 1.1 to 2.5 at a run of stations, for 12
+/// iterations: 21 SQP iterations and 575 factorisations (a box of 10
+/// took it in 11). Grown this way the gait at
 /// N_t = 32 … 512 took 7 to 11 iterations instead of 8 to 21 and 1 272
 /// factorisations instead of 2 022, and the high jump's four variants 12
 /// or 13 instead of 25 to 30 (`bench --backend sqp`, with `--grid`).
