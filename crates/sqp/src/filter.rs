@@ -12,6 +12,19 @@ const GAMMA_PHI: f64 = 1e-8;
 const S_PHI: f64 = 2.3;
 const S_THETA: f64 = 1.1;
 const DELTA: f64 = 1.0;
+/// The largest violation a trial point may have, relative to the
+/// starting point's (at least 1): Ipopt's `theta_max` has 1e4. With 1e4,
+/// weightlifting α_cc on the SuiteSparse factorisation accepted steps that
+/// raised the violation from 1.7 to 505 over five iterations and ran to
+/// the 3 000-iteration limit (51 s); with 1e3 it is solved in 242
+/// iterations (to 2.412). The other 21 thesis cases on both
+/// factorisations, and the consistent gait at N_t = 32 … 512 and the
+/// sagittal arm's α_cc at 32 … 2048 on the default one, take the same
+/// iterations and factorisations to the same objectives
+/// (`bench --backend sqp`, with `--grid`). 1e2 and 30 solved that case too
+/// but changed it on the default factorisation (204 and 118 iterations, to
+/// 4.311 and 4.530 instead of 157 to 2.164).
+const THETA_MAX: f64 = 1e3;
 /// Armijo factor (Ipopt's `eta_phi`).
 pub(crate) const ETA: f64 = 1e-8;
 
@@ -42,7 +55,7 @@ impl Filter {
     pub fn new(theta0: f64, theta_floor: f64) -> Filter {
         let scale = theta0.max(1.0);
         Filter {
-            entries: vec![(1e4 * scale, f64::NEG_INFINITY)],
+            entries: vec![(THETA_MAX * scale, f64::NEG_INFINITY)],
             theta_min: 1e-4 * scale,
             theta_floor,
             nu: 0.0,
@@ -133,6 +146,21 @@ mod tests {
         assert_eq!(f.judge(0.0, 5.0, -1.0, 1.0, 0.0, 4.0, 0.0), Verdict::Armijo);
         assert_eq!(
             f.judge(0.0, 5.0, -1.0, 1.0, 0.0, 5.5, 0.0),
+            Verdict::Rejected
+        );
+    }
+
+    #[test]
+    fn a_violation_far_above_the_start_is_rejected() {
+        let f = Filter::new(2.0, 0.0);
+        // Less than THETA_MAX times the start's violation: a decrease of φ is enough.
+        assert_eq!(
+            f.judge(1.0, 20.0, -1.0, 1.0, 1.9e3, 10.0, 0.0),
+            Verdict::Decrease
+        );
+        // More: rejected, however much φ falls (Ipopt's 1e4 would take it).
+        assert_eq!(
+            f.judge(1.0, 20.0, -1.0, 1.0, 2.1e3, -1e9, 0.0),
             Verdict::Rejected
         );
     }
