@@ -106,6 +106,28 @@ const SLOW_ROWS_AFTER: usize = 20;
 /// iterations (`--grid`).
 const STALL_WINDOW: usize = 40;
 
+/// Iterations over which a QP that is not elastic and whose rows are
+/// unmet must halve its average complementarity, or is called
+/// inconsistent. An interior point that cannot meet its rows holds μ
+/// nearly still while its steps are cut short: the consistent gait's
+/// second step QP at N_t = 2048 held μ at 15.3–16.4 from its 16th
+/// iteration to the 60-iteration cap before restoration took over, and at
+/// N_t = 64 one ran 57 iterations. Over the 22 thesis cases, the gait at
+/// N_t = 32 … 2048 and the sagittal arm's α_cc at 32 … 2048, every QP
+/// that was solved had reduced μ over every 20 iterations with its rows
+/// unmet at least 50 times (a temporary trace of each QP's iterations).
+/// Over 12 or 15 iterations the margin was too thin: a step QP of the
+/// gait at N_t = 2048 that was solved in 34 iterations held μ at 0.8 of
+/// its value 12 iterations earlier (0.63 over 15), and cut there it took
+/// the gait to 14 SQP iterations and 749 factorisations instead of 12 and
+/// 524. With 20, those cases take the same iterates as without the rule
+/// (statuses, iterations and objectives; the thesis cases on both
+/// factorisations), with fewer factorisations: the gait at N_t = 2048 493
+/// instead of 524, at 1024 408 instead of 439, at 32 … 512 1 251 instead
+/// of 1 272, the arm at 32 … 512 783 instead of 811, the thesis cases
+/// 5 560 instead of 5 575 (`bench --backend sqp`, with `--grid`).
+const MU_WINDOW: usize = 20;
+
 /// The largest relative dual residual of an inexact QP solution that is used.
 const INEXACT: f64 = 1e-3;
 
@@ -426,6 +448,8 @@ pub(crate) fn solve(kkt: &mut Kkt, qp: &QpProblem, tol: f64, max_iter: usize) ->
     let mut first_rp = f64::INFINITY;
     // The score of every iteration so far.
     let mut scores: Vec<f64> = Vec::new();
+    // The average complementarity of every iteration so far.
+    let mut mus: Vec<f64> = Vec::new();
     loop {
         // Residuals.
         v[..n].copy_from_slice(&y[..n]);
@@ -496,6 +520,7 @@ pub(crate) fn solve(kkt: &mut Kkt, qp: &QpProblem, tol: f64, max_iter: usize) ->
         // stalled: it ends here, with its best iterate where that is good
         // enough (below).
         scores.push(score);
+        mus.push(mu);
         if scores.len() > STALL_WINDOW
             && rows_close
             && score > 0.5 * scores[scores.len() - 1 - STALL_WINDOW]
@@ -533,6 +558,16 @@ pub(crate) fn solve(kkt: &mut Kkt, qp: &QpProblem, tol: f64, max_iter: usize) ->
         {
             failure = Some(format!(
                 "{SLOW_ROWS_AFTER} iterations removed less than 90 % of the rows' residual: the linearised constraints look inconsistent (primal {rp_norm:.1e}, mu {mu:.1e})"
+            ));
+            break;
+        }
+        if qp.elastic.is_none()
+            && mus.len() > MU_WINDOW
+            && rp_norm / pnorm > tol
+            && mu > 0.5 * mus[mus.len() - 1 - MU_WINDOW]
+        {
+            failure = Some(format!(
+                "the complementarity fell by less than half in {MU_WINDOW} iterations with the rows unmet: the linearised constraints look inconsistent (primal {rp_norm:.1e}, mu {mu:.1e})"
             ));
             break;
         }
@@ -828,6 +863,44 @@ mod tests {
             (r.d[0] - 1.5).abs() < 1e-8 && (r.d[1] - 0.5).abs() < 1e-8,
             "{r:?}"
         );
+    }
+
+    #[test]
+    fn an_inconsistent_qp_whose_complementarity_stalls_ends_early() {
+        // The chain of `rows_that_the_bounds_forbid_end_the_qp_early` over
+        // 101 variables asking for d_0 = 1.02 + d_100, with a gradient of 1:
+        // the least residual is small against the first (the 90 % rule
+        // never fires), and μ stalls near 0.08. (Without the rule the QP
+        // ended after 32 iterations, its multipliers diverging.)
+        let n = 101;
+        let m = n - 1;
+        let delta = 1.02 / m as f64;
+        let mut jac = Vec::new();
+        let mut j = Vec::new();
+        for i in 0..m {
+            jac.extend([(i, i), (i, i + 1)]);
+            j.extend([1.0, -1.0]);
+        }
+        let qp = QpProblem {
+            grad: &vec![1.0; n],
+            c: &vec![-delta; m],
+            d_lo: &vec![0.0; n],
+            d_up: &vec![1.0; n],
+            r_lo: &vec![0.0; m],
+            r_up: &vec![0.0; m],
+            elastic: None,
+            row_tol: None,
+        };
+        let diagonal: Vec<(usize, usize)> = (0..n).map(|i| (i, i)).collect();
+        let r = run(&diagonal, &vec![1.0; n], &jac, &j, n, m, &qp);
+        let failure = r.failure.unwrap_or_default();
+        assert!(
+            failure.starts_with(&format!(
+                "the complementarity fell by less than half in {MU_WINDOW} iterations"
+            )),
+            "{failure}"
+        );
+        assert_eq!(r.iterations, MU_WINDOW);
     }
 
     #[test]
