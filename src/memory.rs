@@ -5,9 +5,12 @@
 
 use std::fs;
 
-/// Resets the peak to the current resident size; false where that is not
-/// possible (then [`peak_mib`] reports the peak since the process started).
+/// Returns the heap's free pages to the system ([`heap_sys::trim`]), then
+/// resets the peak to the current resident size; false where the reset is
+/// not possible (then [`peak_mib`] reports the peak since the process
+/// started).
 pub fn reset_peak() -> bool {
+    heap_sys::trim();
     fs::write("/proc/self/clear_refs", "5").is_ok()
 }
 
