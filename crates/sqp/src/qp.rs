@@ -88,7 +88,9 @@ const STUCK_STEPS: usize = 5;
 /// gait at N_t = 128 ended in a numerical error (`bench --backend sqp`,
 /// with `--grid`). Before the narrow boxes were centred
 /// ([`centre_narrow`]) 20 cut off the gait's slow but consistent QPs at
-/// N_t = 32.
+/// N_t = 32. Measured again with the growing box: 12 kept every case up
+/// to N_t = 1024 (with 6–15 % fewer factorisations) but took the gait at
+/// 2048 in 15 SQP iterations instead of 12, and 15 in 14 (vendor-notes.md).
 const SLOW_ROWS_AFTER: usize = 20;
 
 /// Iterations over which a QP with its rows met must halve its score (the
