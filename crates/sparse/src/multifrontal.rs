@@ -297,9 +297,11 @@ fn amalgamate(sn: &Supernodes) -> Option<(Vec<usize>, Vec<usize>)> {
 struct FrontFactor {
     rows: Vec<usize>,
     nelim: usize,
-    /// `L`'s columns below the diagonal, one after the other: column `j`
-    /// holds the front's rows `j + 1..f`, so the solves read nothing else.
-    l: Vec<f64>,
+    /// Where `L`'s columns below the diagonal start and end in
+    /// [`MultifrontalLdl`]'s `l`: one after the other, column `j` holding
+    /// the front's rows `j + 1..f`, so the solves read nothing else.
+    l_at: usize,
+    l_end: usize,
     /// `D`'s diagonal at the eliminated pivots.
     d: Vec<f64>,
     /// `off[j]`: `D[j + 1, j]` where a 2×2 block starts at `j`, else 0.
@@ -335,6 +337,16 @@ pub struct MultifrontalLdl {
     lower_source: Vec<usize>,
     sn: Supernodes,
     fronts: Vec<FrontFactor>,
+    /// Every front's columns of `L`, front after front in the order the
+    /// solves visit them: one stream of memory, not one allocation per
+    /// front (see [`FrontFactor`]). With one vector per front, and `D`
+    /// applied in a pass of its own, the solves of the consistent gait at
+    /// N_t = 512 took 1.94 and 2.16 s of two runs (814 solves, against
+    /// 8.9 ms per factorisation), now 1.49 and 1.24 s; the sagittal arm's
+    /// α_cc at N_t = 2048 3.66 and 3.29 s, now 2.24 and 1.53 s, with the
+    /// same iterates to the bit (`bench --backend sqp`, old and new builds
+    /// alternated).
+    l: Vec<f64>,
     contributions: Vec<Contribution>,
     /// The contribution blocks waiting for their parents, children on top:
     /// the supernodes are visited in postorder, so a front's children are
@@ -386,6 +398,7 @@ impl MultifrontalLdl {
             lower_rows,
             lower_source,
             fronts: vec![FrontFactor::default(); ns],
+            l: Vec::new(),
             contributions: vec![Contribution::default(); ns],
             stack: Vec::new(),
             sn,
@@ -777,6 +790,7 @@ impl MultifrontalLdl {
             self.failed = false;
         }
         let mut inertia = Inertia::default();
+        self.l.clear();
         let u = THRESHOLD;
         let mut rows = Vec::new();
         for s in 0..self.sn.len() {
@@ -850,10 +864,11 @@ impl MultifrontalLdl {
             fr.nelim = k;
             fr.rows.clear();
             fr.rows.extend_from_slice(&rows);
-            fr.l.clear();
+            fr.l_at = self.l.len();
             for j in 0..k {
-                fr.l.extend_from_slice(&a[j * f + j + 1..(j + 1) * f]);
+                self.l.extend_from_slice(&a[j * f + j + 1..(j + 1) * f]);
             }
+            fr.l_end = self.l.len();
             self.fronts[s] = fr;
             let cb = &mut self.contributions[s];
             cb.delayed = nfs - k;
@@ -898,9 +913,10 @@ impl Factor for MultifrontalLdl {
             }
             xf.clear();
             xf.extend(fr.rows.iter().map(|&g| x[g]));
+            let l = &self.l[fr.l_at..fr.l_end];
             let mut at = 0;
             for j in 0..fr.nelim {
-                let col = &fr.l[at..at + f - j - 1];
+                let col = &l[at..at + f - j - 1];
                 at += f - j - 1;
                 let xj = xf[j];
                 if xj == 0.0 {
@@ -910,25 +926,25 @@ impl Factor for MultifrontalLdl {
                     *v -= l * xj;
                 }
             }
-            for (&g, &v) in fr.rows.iter().zip(xf.iter()) {
-                x[g] = v;
-            }
-        }
-        for fr in &self.fronts {
+            // The front's pivots are final now (no later front holds
+            // them): D⁻¹ while they are gathered, not in a pass of its own
+            // over every front's rows.
             let mut j = 0;
             while j < fr.nelim {
                 if fr.off[j] != 0.0 {
                     let (p, b, c) = (fr.d[j], fr.off[j], fr.d[j + 1]);
                     let det = p * c - b * b;
-                    let (g1, g2) = (fr.rows[j], fr.rows[j + 1]);
-                    let (y1, y2) = (x[g1], x[g2]);
-                    x[g1] = (c * y1 - b * y2) / det;
-                    x[g2] = (p * y2 - b * y1) / det;
+                    let (y1, y2) = (xf[j], xf[j + 1]);
+                    xf[j] = (c * y1 - b * y2) / det;
+                    xf[j + 1] = (p * y2 - b * y1) / det;
                     j += 2;
                 } else {
-                    x[fr.rows[j]] /= fr.d[j];
+                    xf[j] /= fr.d[j];
                     j += 1;
                 }
+            }
+            for (&g, &v) in fr.rows.iter().zip(xf.iter()) {
+                x[g] = v;
             }
         }
         for fr in self.fronts.iter().rev() {
@@ -938,10 +954,11 @@ impl Factor for MultifrontalLdl {
             }
             xf.clear();
             xf.extend(fr.rows.iter().map(|&g| x[g]));
-            let mut at = fr.l.len();
+            let l = &self.l[fr.l_at..fr.l_end];
+            let mut at = l.len();
             for j in (0..fr.nelim).rev() {
                 at -= f - j - 1;
-                xf[j] -= dot(&xf[j + 1..], &fr.l[at..at + f - j - 1]);
+                xf[j] -= dot(&xf[j + 1..], &l[at..at + f - j - 1]);
             }
             for (&g, &v) in fr.rows[..fr.nelim].iter().zip(xf.iter()) {
                 x[g] = v;
@@ -953,7 +970,7 @@ impl Factor for MultifrontalLdl {
     }
 
     fn factor_nonzeros(&self) -> usize {
-        self.fronts.iter().map(|fr| fr.l.len()).sum()
+        self.l.len()
     }
 }
 
@@ -996,11 +1013,7 @@ mod tests {
         let mut f = MultifrontalLdl::new(&pattern);
         let inertia = f.factor(&values).unwrap();
         assert_eq!((inertia.positive, inertia.negative), (1, 1));
-        let largest = f
-            .fronts
-            .iter()
-            .flat_map(|fr| fr.l.iter())
-            .fold(0.0f64, |m, v| m.max(v.abs()));
+        let largest = f.l.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         assert!(largest <= 1.0 / THRESHOLD, "largest entry of L {largest}");
         let b = [1.0, 2.0];
         let mut x = b;
