@@ -922,8 +922,8 @@ impl Factor for MultifrontalLdl {
                 if xj == 0.0 {
                     continue;
                 }
-                for (v, l) in xf[j + 1..].iter_mut().zip(col) {
-                    *v -= l * xj;
+                for (v, lij) in xf[j + 1..].iter_mut().zip(col) {
+                    *v -= lij * xj;
                 }
             }
             // The front's pivots are final now (no later front holds

@@ -867,16 +867,12 @@ mod tests {
         );
     }
 
-    #[test]
-    fn an_inconsistent_qp_whose_complementarity_stalls_ends_early() {
-        // The chain of `rows_that_the_bounds_forbid_end_the_qp_early` over
-        // 101 variables asking for d_0 = 1.02 + d_100, with a gradient of 1:
-        // the least residual is small against the first (the 90 % rule
-        // never fires), and μ stalls near 0.08. (Without the rule the QP
-        // ended after 32 iterations, its multipliers diverging.)
-        let n = 101;
+    /// Rows d_i − d_{i+1} = total / (n − 1) for i < n − 1 with 0 ≤ d ≤ 1
+    /// and gradient `grad` on every variable: the rows need
+    /// d_0 = total + d_{n−1}, which the bounds forbid for total > 1.
+    fn forbidden_chain(n: usize, total: f64, grad: f64) -> QpResult {
         let m = n - 1;
-        let delta = 1.02 / m as f64;
+        let delta = total / m as f64;
         let mut jac = Vec::new();
         let mut j = Vec::new();
         for i in 0..m {
@@ -884,7 +880,7 @@ mod tests {
             j.extend([1.0, -1.0]);
         }
         let qp = QpProblem {
-            grad: &vec![1.0; n],
+            grad: &vec![grad; n],
             c: &vec![-delta; m],
             d_lo: &vec![0.0; n],
             d_up: &vec![1.0; n],
@@ -894,7 +890,16 @@ mod tests {
             row_tol: None,
         };
         let diagonal: Vec<(usize, usize)> = (0..n).map(|i| (i, i)).collect();
-        let r = run(&diagonal, &vec![1.0; n], &jac, &j, n, m, &qp);
+        run(&diagonal, &vec![1.0; n], &jac, &j, n, m, &qp)
+    }
+
+    #[test]
+    fn an_inconsistent_qp_whose_complementarity_stalls_ends_early() {
+        // The chain over 101 variables asking for d_0 = 1.02 + d_100, with
+        // a gradient of 1: the least residual is small against the first
+        // (the 90 % rule never fires), and μ stalls near 0.08. (Without the
+        // rule the QP ended after 32 iterations, its multipliers diverging.)
+        let r = forbidden_chain(101, 1.02, 1.0);
         let failure = r.failure.unwrap_or_default();
         assert!(
             failure.starts_with(&format!(
@@ -907,31 +912,11 @@ mod tests {
 
     #[test]
     fn rows_that_the_bounds_forbid_end_the_qp_early() {
-        // Rows d_i − d_{i+1} = δ for i < 30 with 0 ≤ d ≤ 1: the rows need
-        // d_0 = 30 δ + d_30 = 1.2 + d_30, which the bounds forbid, and the
-        // least residual they leave is 1/6 of δ. (Without the rule the QP
-        // ended 2 iterations later, its multipliers diverging.)
-        let n = 31;
-        let m = n - 1;
-        const DELTA: f64 = 1.2 / 30.0;
-        let mut jac = Vec::new();
-        let mut j = Vec::new();
-        for i in 0..m {
-            jac.extend([(i, i), (i, i + 1)]);
-            j.extend([1.0, -1.0]);
-        }
-        let qp = QpProblem {
-            grad: &vec![0.0; n],
-            c: &vec![-DELTA; m],
-            d_lo: &vec![0.0; n],
-            d_up: &vec![1.0; n],
-            r_lo: &vec![0.0; m],
-            r_up: &vec![0.0; m],
-            elastic: None,
-            row_tol: None,
-        };
-        let diagonal: Vec<(usize, usize)> = (0..n).map(|i| (i, i)).collect();
-        let r = run(&diagonal, &vec![1.0; n], &jac, &j, n, m, &qp);
+        // The chain over 31 variables asking for d_0 = 1.2 + d_30: the
+        // least residual the rows leave is 1/6 of their δ = 1.2 / 30.
+        // (Without the rule the QP ended 2 iterations later, its
+        // multipliers diverging.)
+        let r = forbidden_chain(31, 1.2, 0.0);
         let failure = r.failure.unwrap_or_default();
         assert!(failure.contains("inconsistent"), "{failure}");
         assert!(
