@@ -84,7 +84,7 @@ const FINDINGS: &[(&str, &str, &str, Finding, &str)] = &[
         "cc",
         "sqp",
         Finding::OtherObjective,
-        "another local optimum, 67% below Ipopt's (0.840 vs 2.512), on the pivoting factorisation, the default, with the growing box (0.896 with the box fixed; on the unpivoted one until a failed step QP switched at iteration 53: 3.076 after 156 iterations; before that switch: 2.723 after 161; before stalled QPs were ended: 2.095 after 167; before the GMRES refinement: 0.654 after 322)",
+        "another local optimum, 99% above Ipopt's (5.009 vs 2.512) with the filter's largest violation at 1e3 times the start's and the μ rule for inconsistent QPs (which of the two moved it is not measured; before both: 0.840, 67% below, with the growing box; 0.896 with the box fixed; on the unpivoted one until a failed step QP switched at iteration 53: 3.076 after 156 iterations; before that switch: 2.723 after 161; before stalled QPs were ended: 2.095 after 167; before the GMRES refinement: 0.654 after 322)",
     ),
 ];
 
