@@ -377,6 +377,7 @@ pub(crate) fn solve(
             iterations: iteration,
             residuals: [dual_left / gnorm, primal_left / pnorm, 0.0],
             failure: None,
+            trace: Vec::new(),
         };
         return Ok((result, set));
     }

@@ -149,6 +149,7 @@ pub(crate) fn solve(kkt: &Kkt, qp: &QpProblem, tol: f64, max_iter: usize) -> QpR
         iterations: 0,
         residuals: [f64::NAN; 3],
         failure: Some(why),
+        trace: Vec::new(),
     };
     let mut solver = match DefaultSolver::new(&p, &q, &a, &b, &cones, settings) {
         Ok(s) => s,
@@ -192,5 +193,6 @@ pub(crate) fn solve(kkt: &Kkt, qp: &QpProblem, tol: f64, max_iter: usize) -> QpR
         iterations,
         residuals: [f64::NAN; 3],
         failure: None,
+        trace: Vec::new(),
     }
 }

@@ -147,7 +147,7 @@ pub fn native_options(options: &Options) -> Result<Settings, OptionsError> {
             "constr_viol_tol" => s.constr_viol_tol = number(value)?,
             "max_iter" => s.max_iter = count(value)?,
             "qp_max_iter" => s.qp_max_iter = count(value)?.max(1),
-            "print_level" => s.print_level = count(value)?.min(2) as u8,
+            "print_level" => s.print_level = count(value)?.min(3) as u8,
             "restoration_proximal" => s.restoration_proximal = Some(number(value)?),
             "elastic" => s.elastic = yes_no(value)?,
             "active_set" => s.active_set = yes_no(value)?,

@@ -50,6 +50,22 @@ pub(crate) struct QpResult {
     pub residuals: [f64; 3],
     /// `None` when solved; otherwise why not.
     pub failure: Option<String>,
+    /// Each interior-point iteration (empty for the other solvers).
+    pub trace: Vec<QpIterate>,
+}
+
+/// One interior-point iteration: the iterate's relative dual and primal
+/// residuals and average complementarity, then the step taken from it
+/// (NaN for the last iterate): its centring `σ` (the target is `σ μ`) and
+/// its primal and dual lengths.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct QpIterate {
+    pub dual: f64,
+    pub primal: f64,
+    pub mu: f64,
+    pub centring: f64,
+    pub alpha_primal: f64,
+    pub alpha_dual: f64,
 }
 
 /// One eliminated variable: a slack (`coef = −1`, cost 0) or an elastic
@@ -445,6 +461,7 @@ pub(crate) fn solve(kkt: &mut Kkt, qp: &QpProblem, tol: f64, max_iter: usize) ->
     let mut failure = None;
     let mut iterations = 0;
     let mut residuals: [f64; 3];
+    let mut trace: Vec<QpIterate> = Vec::new();
     // Consecutive long steps that left the primal residual in place.
     let (mut stuck, mut last_rp, mut last_alpha_p) = (0usize, f64::INFINITY, 0.0f64);
     let mut first_rp = f64::INFINITY;
@@ -494,6 +511,14 @@ pub(crate) fn solve(kkt: &mut Kkt, qp: &QpProblem, tol: f64, max_iter: usize) ->
             .max(10.0 * mu)
             .max(worst);
         residuals = [rd_norm / gnorm, rp_norm / pnorm, mu];
+        trace.push(QpIterate {
+            dual: residuals[0],
+            primal: residuals[1],
+            mu,
+            centring: f64::NAN,
+            alpha_primal: f64::NAN,
+            alpha_dual: f64::NAN,
+        });
         let rows_met = qp
             .row_tol
             .is_none_or(|t| rp.iter().zip(t).all(|(r, t)| r.abs() <= *t));
@@ -701,6 +726,9 @@ pub(crate) fn solve(kkt: &mut Kkt, qp: &QpProblem, tol: f64, max_iter: usize) ->
                 centring
             };
             target = centring * mu;
+            if let Some(last) = trace.last_mut() {
+                last.centring = centring;
+            }
             // The second-order term helps only when the affine step is long;
             // after a short one it dominates the direction, so centre only.
             if ap.min(ad) > 0.1 {
@@ -745,6 +773,10 @@ pub(crate) fn solve(kkt: &mut Kkt, qp: &QpProblem, tol: f64, max_iter: usize) ->
         };
 
         last_alpha_p = alpha_p;
+        if let Some(last) = trace.last_mut() {
+            last.alpha_primal = alpha_p;
+            last.alpha_dual = alpha_d;
+        }
         for j in 0..total {
             y[j] += alpha_p * dy[j];
             if has_lo[j] {
@@ -788,6 +820,7 @@ pub(crate) fn solve(kkt: &mut Kkt, qp: &QpProblem, tol: f64, max_iter: usize) ->
         iterations,
         residuals,
         failure,
+        trace,
     }
 }
 
@@ -835,6 +868,35 @@ mod tests {
             (r.d[0] - 1.0).abs() < 1e-8 && (r.z_up[0] - 999.0).abs() < 1e-5,
             "{r:?}"
         );
+    }
+
+    #[test]
+    fn the_trace_has_every_iterate_and_the_steps_between() {
+        // The far bound's QP: each iterate's residuals once, the last one's
+        // those of the result, and a step in (0, 1] from every other.
+        let qp = QpProblem {
+            grad: &[-1000.0],
+            c: &[],
+            d_lo: &[0.0],
+            d_up: &[1.0],
+            r_lo: &[],
+            r_up: &[],
+            elastic: None,
+            row_tol: None,
+        };
+        let r = run(&[(0, 0)], &[1.0], &[], &[], 1, 0, &qp);
+        assert!(r.failure.is_none() && r.iterations > 1, "{r:?}");
+        assert_eq!(r.trace.len(), r.iterations + 1);
+        let (last, steps) = r.trace.split_last().unwrap();
+        assert_eq!([last.dual, last.primal, last.mu], r.residuals);
+        assert!(last.alpha_primal.is_nan() && last.centring.is_nan());
+        for it in steps {
+            for a in [it.alpha_primal, it.alpha_dual] {
+                assert!(a > 0.0 && a <= 1.0, "{it:?}");
+            }
+            assert!((0.0..=1.0).contains(&it.centring), "{it:?}");
+        }
+        assert!(last.mu < 1e-6 * r.trace[0].mu, "{:?}", r.trace);
     }
 
     #[test]

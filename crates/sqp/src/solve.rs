@@ -33,7 +33,8 @@ pub struct Settings {
     pub linear_solver: Kind,
     /// Iteration limit of each QP.
     pub qp_max_iter: usize,
-    /// 0 silent, 1 one line per iteration, 2 also every QP and step.
+    /// 0 silent, 1 one line per iteration, 2 also every QP and step, 3 also
+    /// every interior-point iteration of a QP.
     pub print_level: u8,
     /// The QP solver.
     pub qp_solver: QpSolver,
@@ -145,6 +146,14 @@ fn solve_qp(
         QpSolver::Ipm => qp::solve(kkt, qp, tol, max_iter),
         QpSolver::Clarabel => crate::conic::solve(kkt, qp, tol, max_iter),
     };
+    if settings.print_level > 2 {
+        for (k, it) in result.trace.iter().enumerate() {
+            println!(
+                "       {k:3}  dual {:.2e}  primal {:.2e}  mu {:.2e}  sigma {:.2e}  alpha {:.2e} {:.2e}",
+                it.dual, it.primal, it.mu, it.centring, it.alpha_primal, it.alpha_dual
+            );
+        }
+    }
     if settings.print_level > 1 {
         let [dual, primal, mu] = result.residuals;
         println!(
