@@ -84,6 +84,20 @@ impl Pattern {
         self.position[k]
     }
 
+    /// Where the entry `(r, c)` (either triangle) is stored, if it is in
+    /// the pattern.
+    pub fn find(&self, r: usize, c: usize) -> Option<usize> {
+        let (i, j) = (r.min(c), r.max(c));
+        if j >= self.n {
+            return None;
+        }
+        let (start, end) = (self.col_start[j], self.col_start[j + 1]);
+        self.rows[start..end]
+            .binary_search(&i)
+            .ok()
+            .map(|at| start + at)
+    }
+
     /// Where the diagonal entry `j` is stored.
     pub fn diagonal(&self, j: usize) -> usize {
         // The diagonal is the last entry of its upper-triangle column.
@@ -258,5 +272,19 @@ mod tests {
         p.mul_sub(&v, &[1.0, 1.0, 1.0], &mut r);
         assert_eq!(r, vec![-10.0, -3.0, -12.0]);
         assert!(Pattern::new(2, &[(2, 0)]).is_err());
+    }
+
+    #[test]
+    fn an_entry_is_found_where_its_triplet_landed() {
+        let p = Pattern::new(4, &[(1, 0), (3, 1), (2, 2), (0, 3)]).unwrap();
+        assert_eq!(p.find(1, 0), Some(p.position(0)));
+        assert_eq!(p.find(0, 1), Some(p.position(0)));
+        assert_eq!(p.find(1, 3), Some(p.position(1)));
+        assert_eq!(p.find(3, 0), Some(p.position(3)));
+        assert_eq!(p.find(2, 2), Some(p.diagonal(2)));
+        assert_eq!(p.find(3, 3), Some(p.diagonal(3)));
+        assert_eq!(p.find(2, 0), None);
+        assert_eq!(p.find(3, 2), None);
+        assert_eq!(p.find(4, 0), None);
     }
 }

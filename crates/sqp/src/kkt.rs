@@ -42,9 +42,20 @@ pub(crate) struct Kkt {
     pub m: usize,
     /// The augmentation `ρ` of `B + ρ J_Eᵀ J_E` in the base.
     pub rho: f64,
-    /// `(position, k1, k2, w)`: the base entry at `position` gains
-    /// `w ρ J[k1] J[k2]` (Jacobian triplets of one equality row).
-    pairs: Vec<(usize, usize, usize, f64)>,
+    /// The equality rows' Jacobian triplets on free columns, row after row
+    /// (`pair_rows[r]..pair_rows[r + 1]`), as `(triplet, column)`.
+    pair_entries: Vec<(u32, u32)>,
+    pair_rows: Vec<usize>,
+    /// Where each pair `(a, b ≤ a)` of one row's entries adds `ρ J[a] J[b]`
+    /// in the base (twice that for two triplets in one column), pairs in
+    /// the order the rows and their entries list them. Only these
+    /// positions are kept: the pairs as `(position, triplet, triplet,
+    /// weight)` and one pattern triplet each took 52 MiB of the SQP's
+    /// 101 MiB at N_t = 1024 on the consistent gait (1.6 million pairs
+    /// for 393 425 entries of the KKT matrix), and 155 MiB at the peak of
+    /// the analysis, the peak of the whole solve (a temporary print of the
+    /// resident size).
+    pair_at: Vec<u32>,
     pattern: Pattern,
     /// Pattern positions of the Hessian triplets (usize::MAX: dropped, a fixed variable).
     hess_at: Vec<usize>,
@@ -88,40 +99,57 @@ impl Kkt {
         equality: &[bool],
         kind: Kind,
     ) -> Result<Kkt, FactorError> {
+        let too_large = |what: &str| FactorError::TooLarge("KKT pattern", what.into());
+        let narrow = |v: usize| u32::try_from(v).map_err(|_| too_large("more than 2^32 entries"));
         let mut triplets: Vec<(usize, usize)> = Vec::with_capacity(hessian.len() + jacobian.len());
         triplets.extend_from_slice(hessian);
         triplets.extend(jacobian.iter().map(|&(r, c)| (n + r, c)));
         // The pattern of J_Eᵀ J_E: every pair of free columns of one equality row.
-        let mut by_row: Vec<Vec<usize>> = vec![Vec::new(); m];
+        let mut count = vec![0usize; m];
+        for &(r, c) in jacobian {
+            if equality[r] && !fixed[c] {
+                count[r] += 1;
+            }
+        }
+        let mut pair_rows = vec![0usize; m + 1];
+        for r in 0..m {
+            pair_rows[r + 1] = pair_rows[r] + count[r];
+        }
+        let mut pair_entries = vec![(0u32, 0u32); pair_rows[m]];
+        let mut fill = pair_rows[..m].to_vec();
         for (k, &(r, c)) in jacobian.iter().enumerate() {
             if equality[r] && !fixed[c] {
-                by_row[r].push(k);
+                pair_entries[fill[r]] = (narrow(k)?, narrow(c)?);
+                fill[r] += 1;
             }
         }
-        let first_pair = triplets.len();
-        let mut pair_terms = Vec::new();
-        for row in &by_row {
-            for (a, &ka) in row.iter().enumerate() {
-                for &kb in &row[..=a] {
-                    triplets.push((jacobian[ka].1, jacobian[kb].1));
-                    pair_terms.push((ka, kb));
-                }
-            }
-        }
-        let pattern = Pattern::new(n + m, &triplets)?;
-        let pairs = pair_terms
-            .iter()
-            .enumerate()
-            .map(|(t, &(ka, kb))| {
-                // Two triplets of one row in one column: their cross term counts twice.
-                let weight = if ka != kb && jacobian[ka].1 == jacobian[kb].1 {
-                    2.0
-                } else {
-                    1.0
-                };
-                (pattern.position(first_pair + t), ka, kb, weight)
+        let row_pairs = |r: usize| {
+            let row = &pair_entries[pair_rows[r]..pair_rows[r + 1]];
+            row.iter()
+                .enumerate()
+                .flat_map(move |(a, &ea)| row[..=a].iter().map(move |&eb| (ea, eb)))
+        };
+        // Each distinct pair of columns once in the pattern's triplets.
+        let mut columns: Vec<(usize, usize)> = (0..m)
+            .flat_map(|r| {
+                row_pairs(r).map(|((_, ca), (_, cb))| (ca.max(cb) as usize, ca.min(cb) as usize))
             })
             .collect();
+        columns.sort_unstable();
+        columns.dedup();
+        triplets.extend_from_slice(&columns);
+        drop(columns);
+        let pattern = Pattern::new(n + m, &triplets)?;
+        drop(triplets);
+        let pair_at = (0..m)
+            .flat_map(row_pairs)
+            .map(|((_, ca), (_, cb))| {
+                let at = pattern
+                    .find(ca as usize, cb as usize)
+                    .expect("a pair's entry is in the pattern");
+                narrow(at)
+            })
+            .collect::<Result<Vec<u32>, FactorError>>()?;
         let keep = |k: usize, (r, c): (usize, usize), pattern: &Pattern| {
             if fixed[r] || fixed[c] {
                 usize::MAX
@@ -159,7 +187,9 @@ impl Kkt {
             n,
             m,
             rho: 0.0,
-            pairs,
+            pair_entries,
+            pair_rows,
+            pair_at,
             hess_at,
             jac_at,
             fixed,
@@ -193,8 +223,17 @@ impl Kkt {
     pub fn set_base(&mut self, hessian: &[f64], shift: f64, jacobian: &[f64], rho: f64) {
         self.base.fill(0.0);
         self.rho = rho;
-        for &(at, ka, kb, weight) in &self.pairs {
-            self.base[at] += weight * rho * jacobian[ka] * jacobian[kb];
+        let mut at = self.pair_at.iter();
+        for r in 0..self.m {
+            let row = &self.pair_entries[self.pair_rows[r]..self.pair_rows[r + 1]];
+            for (a, &(ka, ca)) in row.iter().enumerate() {
+                for &(kb, cb) in &row[..=a] {
+                    // Two triplets of one row in one column: their cross term counts twice.
+                    let weight = if ka != kb && ca == cb { 2.0 } else { 1.0 };
+                    let p = *at.next().expect("one position per pair") as usize;
+                    self.base[p] += weight * rho * jacobian[ka as usize] * jacobian[kb as usize];
+                }
+            }
         }
         for (&at, &v) in self.hess_at.iter().zip(hessian) {
             if at != usize::MAX {
@@ -451,6 +490,85 @@ impl Kkt {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_augmented_base_matches_a_dense_sum_on_a_random_problem() {
+        // 12 variables (two fixed), 9 rows (six equalities), rows of up to
+        // five entries with a repeated column now and then: B̃ d and J d
+        // against B d + ρ J_Eᵀ (J_E d) summed densely.
+        let (n, m) = (12, 9);
+        let mut seed = 7u64;
+        let mut next = move || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 33) as usize
+        };
+        let mut hess: Vec<(usize, usize)> = (0..n).map(|j| (j, j)).collect();
+        for _ in 0..15 {
+            let (a, b) = (next() % n, next() % n);
+            hess.push((a.max(b), a.min(b)));
+        }
+        let mut jac = Vec::new();
+        for r in 0..m {
+            for _ in 0..1 + next() % 5 {
+                jac.push((r, next() % n));
+            }
+        }
+        let fixed: Vec<bool> = (0..n).map(|j| j == 3 || j == 8).collect();
+        let equality: Vec<bool> = (0..m).map(|r| r % 3 != 2).collect();
+        let value = |k: usize| 0.25 + (k * 37 % 11) as f64 / 7.0 - 0.8;
+        let h: Vec<f64> = (0..hess.len()).map(value).collect();
+        let j: Vec<f64> = (0..jac.len()).map(|k| value(k + 5)).collect();
+        let (shift, rho) = (0.3, 4.0);
+        let mut kkt = Kkt::new(n, m, &hess, &jac, fixed.clone(), &equality, Kind::Native).unwrap();
+        kkt.set_base(&h, shift, &j, rho);
+        let d: Vec<f64> = (0..n)
+            .map(|k| if fixed[k] { 0.0 } else { value(k + 3) })
+            .collect();
+        // The dense reference on the free variables.
+        let mut bd = vec![0.0; n];
+        for (&(a, b), &v) in hess.iter().zip(&h) {
+            if fixed[a] || fixed[b] {
+                continue;
+            }
+            bd[a] += v * d[b];
+            if a != b {
+                bd[b] += v * d[a];
+            }
+        }
+        let mut jd = vec![0.0; m];
+        for (&(r, c), &v) in jac.iter().zip(&j) {
+            if !fixed[c] {
+                jd[r] += v * d[c];
+            }
+        }
+        for (&(r, c), &v) in jac.iter().zip(&j) {
+            if equality[r] && !fixed[c] {
+                bd[c] += rho * v * jd[r];
+            }
+        }
+        let mut v = vec![0.0; n + m];
+        v[..n].copy_from_slice(&d);
+        let mut out = vec![0.0; n + m];
+        kkt.base_product(&v, &mut out);
+        for k in 0..n {
+            let expected = if fixed[k] { 0.0 } else { bd[k] + shift * d[k] };
+            assert!(
+                (out[k] - expected).abs() < 1e-12,
+                "row {k}: {} vs {expected}",
+                out[k]
+            );
+        }
+        for r in 0..m {
+            assert!(
+                (out[n + r] - jd[r]).abs() < 1e-12,
+                "row {r}: {} vs {}",
+                out[n + r],
+                jd[r]
+            );
+        }
+    }
 
     #[test]
     fn the_base_holds_b_plus_rho_jt_j_of_the_equality_rows() {
