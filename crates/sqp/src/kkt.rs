@@ -49,12 +49,13 @@ pub(crate) struct Kkt {
     /// Where each pair `(a, b ≤ a)` of one row's entries adds `ρ J[a] J[b]`
     /// in the base (twice that for two triplets in one column), pairs in
     /// the order the rows and their entries list them. Only these
-    /// positions are kept: the pairs as `(position, triplet, triplet,
-    /// weight)` and one pattern triplet each took 52 MiB of the SQP's
-    /// 101 MiB at N_t = 1024 on the consistent gait (1.6 million pairs
-    /// for 393 425 entries of the KKT matrix), and 155 MiB at the peak of
-    /// the analysis, the peak of the whole solve (a temporary print of the
-    /// resident size).
+    /// positions are kept: on the consistent gait at N_t = 1024 there are
+    /// 1 638 400 pairs for 393 425 entries of the KKT matrix, which as
+    /// `(position, triplet, triplet, weight)` took 50 MiB (32 bytes each),
+    /// and with one pattern triplet each `Kkt::new` added 101 MiB to the
+    /// resident size and peaked 155 MiB above the solve's start, the peak
+    /// of the whole solve (a temporary print of the resident size and the
+    /// counts).
     pair_at: Vec<u32>,
     pattern: Pattern,
     /// Pattern positions of the Hessian triplets (usize::MAX: dropped, a fixed variable).

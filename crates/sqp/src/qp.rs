@@ -844,9 +844,8 @@ mod tests {
         solve(&mut kkt, qp, 1e-10, 100)
     }
 
-    #[test]
-    fn a_far_bound_is_reached() {
-        // min ½d² − 1000 d, 0 ≤ d ≤ 1: d = 1, z_up = 999.
+    /// min ½d² − 1000 d, 0 ≤ d ≤ 1: d = 1, z_up = 999.
+    fn far_bound() -> QpResult {
         let qp = QpProblem {
             grad: &[-1000.0],
             c: &[],
@@ -857,7 +856,12 @@ mod tests {
             elastic: None,
             row_tol: None,
         };
-        let r = run(&[(0, 0)], &[1.0], &[], &[], 1, 0, &qp);
+        run(&[(0, 0)], &[1.0], &[], &[], 1, 0, &qp)
+    }
+
+    #[test]
+    fn a_far_bound_is_reached() {
+        let r = far_bound();
         assert!(
             r.failure.is_none(),
             "{:?} after {}",
@@ -874,17 +878,7 @@ mod tests {
     fn the_trace_has_every_iterate_and_the_steps_between() {
         // The far bound's QP: each iterate's residuals once, the last one's
         // those of the result, and a step in (0, 1] from every other.
-        let qp = QpProblem {
-            grad: &[-1000.0],
-            c: &[],
-            d_lo: &[0.0],
-            d_up: &[1.0],
-            r_lo: &[],
-            r_up: &[],
-            elastic: None,
-            row_tol: None,
-        };
-        let r = run(&[(0, 0)], &[1.0], &[], &[], 1, 0, &qp);
+        let r = far_bound();
         assert!(r.failure.is_none() && r.iterations > 1, "{r:?}");
         assert_eq!(r.trace.len(), r.iterations + 1);
         let (last, steps) = r.trace.split_last().unwrap();
