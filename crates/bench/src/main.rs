@@ -141,6 +141,11 @@ struct Scaling {
     /// part of `linear_solver_share`; the SQP).
     factorization_share: Vec<Option<f64>>,
     exponent: f64,
+    /// Fitted exponent of the whole solve's wall time against N_t. Where
+    /// one backend's iteration is one Newton step (Ipopt) and another's
+    /// holds a QP of many (the SQP), per-iteration exponents compare
+    /// different units; the whole solve's do not.
+    wall_exponent: f64,
     /// Wall seconds per factorisation of the KKT matrix at each grid, where the
     /// backend counts them (the SQP: each of its iterations solves a QP
     /// with several, and how many depends on the path, so this is the
@@ -236,6 +241,11 @@ fn scaling(runs: &[Run]) -> Vec<Scaling> {
                 .map(|r| r.factor_s.map(|t| t / r.wall_s))
                 .collect(),
             exponent: log_slope(&time_points),
+            wall_exponent: log_slope(
+                &rs.iter()
+                    .map(|r| (r.nt as f64, r.wall_s))
+                    .collect::<Vec<_>>(),
+            ),
             seconds_per_factorization: per_factorization,
             factorization_exponent: factorization_points.map(|p| log_slope(&p)),
             iterations: rs.iter().map(|r| r.iterations).collect(),
@@ -352,8 +362,9 @@ fn print_scaling(runs: &[Run], scaling: &[Scaling]) {
             );
         }
         println!(
-            "  p(time/iteration) = {:.2}; p(memory) = {}{}",
+            "  p(time/iteration) = {:.2}; p(time) = {:.2}; p(memory) = {}{}",
             sc.exponent,
+            sc.wall_exponent,
             sc.memory_exponent.map_or("-".into(), |p| format!("{p:.2}")),
             sc.factorization_exponent.map_or(String::new(), |p| format!(
                 "; p(time/factorisation) = {p:.2}"

@@ -101,6 +101,36 @@ fn json_has_the_documented_fields() {
 }
 
 #[test]
+fn a_grid_fits_the_growth_of_the_time_per_iteration_and_of_the_whole_solve() {
+    let v = bench_json(
+        "grid",
+        &[
+            "--backend",
+            "ipopt",
+            "--model",
+            "arm_horizontal_small",
+            "--criterion",
+            "cc",
+            "--no-variants",
+            "--grid",
+            "16,32",
+            "--quiet",
+        ],
+    );
+    let runs = v["runs"].as_array().unwrap();
+    assert_eq!(runs.len(), 2, "{v}");
+    let sc = &v["scaling"][0];
+    assert_eq!(sc["nt"], serde_json::json!([16, 32]));
+    // Two grids: each exponent is the slope between them.
+    let wall = |k: usize| runs[k]["wall_s"].as_f64().unwrap();
+    let per = |k: usize| wall(k) / runs[k]["iterations"].as_f64().unwrap();
+    let slope = |a: f64, b: f64| (b / a).ln() / 2f64.ln();
+    let close = |x: &serde_json::Value, y: f64| (x.as_f64().unwrap() - y).abs() < 1e-9;
+    assert!(close(&sc["wall_exponent"], slope(wall(0), wall(1))), "{sc}");
+    assert!(close(&sc["exponent"], slope(per(0), per(1))), "{sc}");
+}
+
+#[test]
 fn sqp_runs_count_their_factorisations_and_qp_iterations() {
     let v = bench_json(
         "sqp",

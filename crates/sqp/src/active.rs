@@ -50,7 +50,9 @@ const MAX_BACKWARD_ERROR: f64 = 1e-10;
 const FACE_REFINEMENTS: usize = 3;
 
 /// How far outside its bound a free variable may end (relative to
-/// `1 + |bound|`) before it is put on the bound; less is clipped.
+/// `1 + |bound|`) before it is put on the bound; less is clipped, where
+/// the rows the face holds stay within their tolerance after the clip
+/// ([`Face::rows_met`]), and otherwise also put on the bound.
 const VAR_SLACK: f64 = 1e-12;
 
 /// How far outside its bounds an inactive row may end (relative to
@@ -147,6 +149,39 @@ impl Face<'_> {
         worst
     }
 
+    /// Whether the step `d` meets every row the face holds (equalities and
+    /// rows at a bound) to the QP's absolute row tolerance, where it has
+    /// one. A clip by round-off can break it: on the sagittal arm at
+    /// N_t = 2048, a clip of 7.5e-13 left a row 3.3e-11 off, 4.5e3 times its
+    /// tolerance, and the SQP stepped in place for four iterations.
+    /// `work` is work space; `prod` gets `[B̃ d; J d]`.
+    fn rows_met(
+        &self,
+        kkt: &Kkt,
+        set: &ActiveSet,
+        d: &[f64],
+        work: &mut [f64],
+        prod: &mut [f64],
+    ) -> bool {
+        let (n, qp) = (kkt.n, self.qp);
+        let Some(row_tol) = qp.row_tol else {
+            return true;
+        };
+        work[..n].copy_from_slice(d);
+        work[n..].fill(0.0);
+        kkt.base_product(work, prod);
+        (0..kkt.m).all(|i| {
+            let value = prod[n + i] + qp.c[i];
+            let target = match set.rows[i] {
+                _ if self.equality[i] => qp.r_lo[i],
+                Side::Lower => qp.r_lo[i],
+                Side::Upper => qp.r_up[i],
+                Side::Free => return true,
+            };
+            (value - target).abs() <= row_tol[i]
+        })
+    }
+
     /// Corrects the face's solution `v` against the face's equations with
     /// the face's factorisation in `kkt`, at most [`FACE_REFINEMENTS`]
     /// times, until its largest stationarity is at most `target`; leaves
@@ -185,6 +220,23 @@ impl Face<'_> {
             }
         }
     }
+}
+
+/// Clips the free variables of a settled face's step `d` that end outside
+/// their bounds (by at most [`VAR_SLACK`], or the face would not have
+/// settled) to those bounds; returns each with the side it was clipped to.
+fn clip(d: &mut [f64], set: &ActiveSet, kkt: &Kkt, qp: &QpProblem) -> Vec<(usize, Side)> {
+    let mut clipped = Vec::new();
+    for j in (0..d.len()).filter(|&j| set.vars[j] == Side::Free && !kkt.is_fixed(j)) {
+        if d[j] < qp.d_lo[j] {
+            d[j] = qp.d_lo[j];
+            clipped.push((j, Side::Lower));
+        } else if d[j] > qp.d_up[j] {
+            d[j] = qp.d_up[j];
+            clipped.push((j, Side::Upper));
+        }
+    }
+    clipped
 }
 
 /// Solves the QP (not in elastic mode) from the active set `guess`,
@@ -346,13 +398,25 @@ pub(crate) fn solve(
         if changed {
             continue;
         }
-        // Settled: the face's solution is the QP's.
+        // Settled: the face's solution is the QP's, with the free variables
+        // that end outside their bounds by round-off clipped to them.
         let mut d = v[..n].to_vec();
+        let clipped = clip(&mut d, &set, kkt, qp);
+        let mut jd = prod[n..].to_vec();
+        if !clipped.is_empty() {
+            if !face.rows_met(kkt, &set, &d, &mut sol, &mut rhs) {
+                for &(j, side) in &clipped {
+                    set.vars[j] = side;
+                }
+                continue;
+            }
+            jd.copy_from_slice(&rhs[n..]);
+        }
         let (mut z_lo, mut z_up) = (vec![0.0; n], vec![0.0; n]);
         for j in (0..n).filter(|&j| !kkt.is_fixed(j)) {
             let stationarity = prod[j] + grad[j];
             match set.vars[j] {
-                Side::Free => d[j] = d[j].max(qp.d_lo[j]).min(qp.d_up[j]),
+                Side::Free => {}
                 Side::Lower => z_lo[j] = stationarity.max(0.0),
                 Side::Upper => z_up[j] = (-stationarity).max(0.0),
             }
@@ -365,7 +429,6 @@ pub(crate) fn solve(
                 Side::Upper => lambda[i].max(0.0),
             };
         }
-        let jd = prod[n..].to_vec();
         kkt.plain_multipliers(&jd, qp.c, qp.r_lo, qp.r_up, &mut lambda);
         let pnorm = (0..m).fold(1.0f64, |a, i| a.max(qp.c[i].abs()));
         let result = QpResult {
@@ -528,5 +591,55 @@ mod tests {
             rows: vec![Side::Free, Side::Free],
         };
         assert!(solve(&mut kkt, &qp, &guess, 1e-10, 1).is_err());
+    }
+
+    /// min ½(d0² + d1²) + 1e-13 d0 s.t. d0 + d1 = 0, 0 ≤ d0: the free
+    /// face's solution d0 = −5e-14 ends outside the bound by less than
+    /// [`VAR_SLACK`]. Returns the result and the equality row's residual.
+    fn round_off_clip(row_tol: f64) -> (QpResult, f64) {
+        let mut kkt = Kkt::new(
+            2,
+            1,
+            &[(0, 0), (1, 1)],
+            &[(0, 0), (0, 1)],
+            vec![false; 2],
+            &[true],
+            Kind::Native,
+        )
+        .unwrap();
+        kkt.set_base(&[1.0; 2], 0.0, &[1.0, 1.0], 0.0);
+        let qp = QpProblem {
+            grad: &[1e-13, 0.0],
+            c: &[0.0],
+            d_lo: &[0.0, -1.0],
+            d_up: &[1.0, 1.0],
+            r_lo: &[0.0],
+            r_up: &[0.0],
+            elastic: None,
+            row_tol: Some(&[row_tol]),
+        };
+        let guess = ActiveSet {
+            vars: vec![Side::Free; 2],
+            rows: vec![Side::Free],
+        };
+        let (r, _) = solve(&mut kkt, &qp, &guess, 1e-10, 5).unwrap();
+        let residual = r.d[0] + r.d[1];
+        assert!((r.jd[0] - residual).abs() < 1e-20, "{r:?}");
+        (r, residual)
+    }
+
+    #[test]
+    fn a_clip_that_breaks_a_row_puts_the_variable_on_its_bound() {
+        // Clipped to 0, d0 leaves the row 5e-14 off, above a tolerance of
+        // 1e-15: d0 is held at its bound and the row met.
+        let (r, residual) = round_off_clip(1e-15);
+        assert_eq!(r.d[0], 0.0);
+        assert!(residual.abs() <= 1e-15, "{r:?}");
+        assert_eq!(r.iterations, 2, "{r:?}");
+        // A tolerance above the clip's effect keeps the first face.
+        let (r, residual) = round_off_clip(1e-10);
+        assert_eq!(r.d[0], 0.0);
+        assert!((residual - 5e-14).abs() < 1e-20, "{r:?}");
+        assert_eq!(r.iterations, 1, "{r:?}");
     }
 }
