@@ -152,8 +152,9 @@ impl Face<'_> {
     /// Whether the step `d` meets every row the face holds (equalities and
     /// rows at a bound) to the QP's absolute row tolerance, where it has
     /// one. A clip by round-off can break it: on the sagittal arm at
-    /// N_t = 2048, a clip of 7.5e-13 left a row 3.3e-11 off, 4.5e3 times its
-    /// tolerance, and the SQP stepped in place for four iterations.
+    /// N_t = 2048, with the corrections' limit raised to 100 (a trial), a
+    /// clip of 7.5e-13 left a row 3.3e-11 off, 4.5e3 times its tolerance,
+    /// and the SQP stepped in place for four iterations.
     /// `work` is work space; `prod` gets `[B̃ d; J d]`.
     fn rows_met(
         &self,
