@@ -155,7 +155,7 @@ impl Face<'_> {
     /// N_t = 2048, with the corrections' limit raised to 100 (a trial), a
     /// clip of 7.5e-13 left a row 3.3e-11 off, 4.5e3 times its tolerance,
     /// and the SQP stepped in place for four iterations.
-    /// `work` is work space; `prod` gets `[B̃ d; J d]`.
+    /// `prod` gets `[B̃ d; J d]`; `work` is work space.
     fn rows_met(
         &self,
         kkt: &Kkt,
@@ -164,23 +164,17 @@ impl Face<'_> {
         work: &mut [f64],
         prod: &mut [f64],
     ) -> bool {
-        let (n, qp) = (kkt.n, self.qp);
-        let Some(row_tol) = qp.row_tol else {
+        let Some(row_tol) = self.qp.row_tol else {
             return true;
         };
+        let n = kkt.n;
         work[..n].copy_from_slice(d);
         work[n..].fill(0.0);
         kkt.base_product(work, prod);
-        (0..kkt.m).all(|i| {
-            let value = prod[n + i] + qp.c[i];
-            let target = match set.rows[i] {
-                _ if self.equality[i] => qp.r_lo[i],
-                Side::Lower => qp.r_lo[i],
-                Side::Upper => qp.r_up[i],
-                Side::Free => return true,
-            };
-            (value - target).abs() <= row_tol[i]
-        })
+        // The rows' part of the face's residual depends on `J d` alone
+        // (zero on the rows the face drops).
+        self.residual(kkt, set, prod, work);
+        work[n..].iter().zip(row_tol).all(|(r, t)| r.abs() <= *t)
     }
 
     /// Corrects the face's solution `v` against the face's equations with

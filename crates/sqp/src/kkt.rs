@@ -124,17 +124,11 @@ impl Kkt {
                 fill[r] += 1;
             }
         }
-        let row_pairs = |r: usize| {
-            let row = &pair_entries[pair_rows[r]..pair_rows[r + 1]];
-            row.iter()
-                .enumerate()
-                .flat_map(move |(a, &ea)| row[..=a].iter().map(move |&eb| (ea, eb)))
-        };
+        let all_pairs =
+            || (0..m).flat_map(|r| row_pairs(&pair_entries[pair_rows[r]..pair_rows[r + 1]]));
         // Each distinct pair of columns once in the pattern's triplets.
-        let mut columns: Vec<(usize, usize)> = (0..m)
-            .flat_map(|r| {
-                row_pairs(r).map(|((_, ca), (_, cb))| (ca.max(cb) as usize, ca.min(cb) as usize))
-            })
+        let mut columns: Vec<(usize, usize)> = all_pairs()
+            .map(|((_, ca), (_, cb))| (ca.max(cb) as usize, ca.min(cb) as usize))
             .collect();
         columns.sort_unstable();
         columns.dedup();
@@ -142,8 +136,7 @@ impl Kkt {
         drop(columns);
         let pattern = Pattern::new(n + m, &triplets)?;
         drop(triplets);
-        let pair_at = (0..m)
-            .flat_map(row_pairs)
+        let pair_at = all_pairs()
             .map(|((_, ca), (_, cb))| {
                 let at = pattern
                     .find(ca as usize, cb as usize)
@@ -224,17 +217,12 @@ impl Kkt {
     pub fn set_base(&mut self, hessian: &[f64], shift: f64, jacobian: &[f64], rho: f64) {
         self.base.fill(0.0);
         self.rho = rho;
-        let mut at = self.pair_at.iter();
-        for r in 0..self.m {
-            let row = &self.pair_entries[self.pair_rows[r]..self.pair_rows[r + 1]];
-            for (a, &(ka, ca)) in row.iter().enumerate() {
-                for &(kb, cb) in &row[..=a] {
-                    // Two triplets of one row in one column: their cross term counts twice.
-                    let weight = if ka != kb && ca == cb { 2.0 } else { 1.0 };
-                    let p = *at.next().expect("one position per pair") as usize;
-                    self.base[p] += weight * rho * jacobian[ka as usize] * jacobian[kb as usize];
-                }
-            }
+        let (entries, rows) = (&self.pair_entries, &self.pair_rows);
+        let pairs = (0..self.m).flat_map(|r| row_pairs(&entries[rows[r]..rows[r + 1]]));
+        for (((ka, ca), (kb, cb)), &p) in pairs.zip(&self.pair_at) {
+            // Two triplets of one row in one column: their cross term counts twice.
+            let weight = if ka != kb && ca == cb { 2.0 } else { 1.0 };
+            self.base[p as usize] += weight * rho * jacobian[ka as usize] * jacobian[kb as usize];
         }
         for (&at, &v) in self.hess_at.iter().zip(hessian) {
             if at != usize::MAX {
@@ -486,6 +474,14 @@ impl Kkt {
         self.factor.solve(x);
         self.time += start.elapsed();
     }
+}
+
+/// Each pair `(a, b ≤ a)` of one row's entries, in the order
+/// [`Kkt::pair_at`] keeps their positions.
+fn row_pairs(row: &[(u32, u32)]) -> impl Iterator<Item = ((u32, u32), (u32, u32))> + '_ {
+    row.iter()
+        .enumerate()
+        .flat_map(move |(a, &ea)| row[..=a].iter().map(move |&eb| (ea, eb)))
 }
 
 #[cfg(test)]
