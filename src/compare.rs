@@ -98,6 +98,175 @@ pub struct Pair {
     pub better: Option<String>,
     /// Why they disagree, in words (empty when they agree).
     pub reason: String,
+    /// Where they disagree or one failed and a cross-check was asked for
+    /// (`--cross-check`): the worse backend solved again from the better
+    /// one's solution.
+    pub cross_check: Option<CrossCheck>,
+}
+
+/// A disagreement examined: the worse backend of a pair solved again,
+/// started from the better one's solution (its primal values, and its
+/// multipliers where the backend takes them), and compared with it by the
+/// same tolerances.
+///
+/// Where it then agrees, the better point meets the worse backend's own
+/// convergence test too: the two first solves ended at different local
+/// optima (or one stopped early), which a non-convex NLP allows, and
+/// neither backend is in error. Where it leaves the point or fails, the
+/// disagreement is one to look into: their convergence tests or constraint
+/// tolerances part there.
+#[derive(Debug, Clone, Serialize)]
+pub struct CrossCheck {
+    /// The backend solved again.
+    pub backend: String,
+    /// The backend whose solution it started from (the better one).
+    pub from: String,
+    /// Its status.
+    pub status: String,
+    /// Its iterations.
+    pub iterations: usize,
+    /// Its wall time (s).
+    pub wall_s: f64,
+    /// Its objective.
+    pub objective: f64,
+    /// Its max violation.
+    pub max_violation: f64,
+    /// |f − f_from| / max(|f_from|, 1e-12).
+    pub objective_rel_diff: f64,
+    /// max |Δq| against the starting solution.
+    pub max_dq: f64,
+    /// max |Δq̇| against the starting solution.
+    pub max_dqdot: f64,
+    /// `agree` (it stays at the better solution), `disagree` (it converges
+    /// elsewhere) or `failed`.
+    pub verdict: String,
+    /// What that says, in words.
+    pub reading: String,
+}
+
+/// Whether two runs agree by the tolerances, and their differences:
+/// (relative objective difference, max |Δq|, max |Δq̇|, max |Δc|, agree).
+fn differences(a: &Run, b: &Run, tol: &Tolerances) -> (f64, f64, f64, f64, bool) {
+    let rel = (b.objective - a.objective).abs() / a.objective.abs().max(1e-12);
+    let dq = max_abs_diff(&a.Q, &b.Q, |i| i % 2 == 0);
+    let dqdot = max_abs_diff(&a.Q, &b.Q, |i| i % 2 == 1);
+    let dc = max_abs_diff(&a.C, &b.C, |_| true);
+    let agree = rel <= tol.objective && dq <= tol.states && dqdot <= tol.states;
+    (rel, dq, dqdot, dc, agree)
+}
+
+impl CrossCheck {
+    /// `again` (the worse backend, started from `from`'s solution) against
+    /// `from`; `first` is the pair's verdict from the common start.
+    pub fn new(from: &Run, again: &Run, first: &str, tol: &Tolerances) -> CrossCheck {
+        let (rel, dq, dqdot, _, agree) = differences(from, again, tol);
+        let (verdict, reading) = if !again.succeeded() {
+            (
+                "failed",
+                format!(
+                    "{} ended {} from {}'s solution",
+                    again.backend, again.status, from.backend
+                ),
+            )
+        } else if agree && first == "one failed" {
+            (
+                "agree",
+                format!(
+                    "{} stays at {}'s solution, which meets its own convergence test: its first solve failed on the way there, not at the optimum",
+                    again.backend, from.backend
+                ),
+            )
+        } else if agree {
+            (
+                "agree",
+                format!(
+                    "{} stays at {}'s solution, which meets its own convergence test: the first solves ended at different local optima, or one stopped early",
+                    again.backend, from.backend
+                ),
+            )
+        } else {
+            (
+                "disagree",
+                format!(
+                    "{} leaves {}'s solution and stops {rel:.1e} apart: not two local optima; the backends' convergence tests or constraint tolerances part here",
+                    again.backend, from.backend
+                ),
+            )
+        };
+        CrossCheck {
+            backend: again.backend.clone(),
+            from: from.backend.clone(),
+            status: again.status.clone(),
+            iterations: again.iterations,
+            wall_s: again.wall_s,
+            objective: again.objective,
+            max_violation: again.max_violation,
+            objective_rel_diff: rel,
+            max_dq: dq,
+            max_dqdot: dqdot,
+            verdict: verdict.to_string(),
+            reading,
+        }
+    }
+}
+
+/// The pairs a cross-check examines: each that disagrees or where one
+/// backend failed, with a better solution that converged. Yields
+/// (comparison, pair, the backend to solve again, the backend to start it
+/// from).
+pub fn cross_check_plan(cs: &[Comparison]) -> Vec<(usize, usize, String, String)> {
+    let mut plan = Vec::new();
+    for (k, c) in cs.iter().enumerate() {
+        for (j, p) in c.pairs.iter().enumerate() {
+            let Some(better) = p.better.as_deref() else {
+                continue;
+            };
+            let converged = c.results.iter().any(|r| {
+                r.backend == better && matches!(r.status.as_str(), "solved" | "acceptable")
+            });
+            if !(p.verdict == "disagree" || p.verdict == "one failed") || !converged {
+                continue;
+            }
+            let worse = if better == p.reference {
+                &p.other
+            } else {
+                &p.reference
+            };
+            plan.push((k, j, worse.clone(), better.to_string()));
+        }
+    }
+    plan
+}
+
+/// Runs the cross-checks of [`cross_check_plan`] on `cs`, whose runs are
+/// `runs`: `solve(worse, better)` solves the case of run `worse` again with
+/// its backend from run `better`'s solution (`None` where it cannot).
+pub fn cross_check(
+    cs: &mut [Comparison],
+    runs: &[Run],
+    tol: &Tolerances,
+    mut solve: impl FnMut(&Run, &Run) -> Option<Run>,
+) {
+    for (k, j, worse, better) in cross_check_plan(cs) {
+        let c = &cs[k];
+        let find = |backend: &str| {
+            runs.iter().find(|r| {
+                r.backend == backend
+                    && r.model == c.model
+                    && r.variant == c.variant
+                    && r.criterion == c.criterion
+                    && r.nt == c.nt
+                    && r.nk == c.nk
+            })
+        };
+        let (Some(w), Some(b)) = (find(&worse), find(&better)) else {
+            continue;
+        };
+        if let Some(again) = solve(w, b) {
+            let first = cs[k].pairs[j].verdict.clone();
+            cs[k].pairs[j].cross_check = Some(CrossCheck::new(b, &again, &first, tol));
+        }
+    }
 }
 
 /// One case across backends.
@@ -187,17 +356,11 @@ pub fn compare(runs: &[&Run], tol: &Tolerances) -> Option<Comparison> {
     let pairs = runs[1..]
         .iter()
         .map(|o| {
-            let objective_rel_diff =
-                (o.objective - reference.objective).abs() / reference.objective.abs().max(1e-12);
-            let max_dq = max_abs_diff(&reference.Q, &o.Q, |i| i % 2 == 0);
-            let max_dqdot = max_abs_diff(&reference.Q, &o.Q, |i| i % 2 == 1);
-            let max_dc = max_abs_diff(&reference.C, &o.C, |_| true);
+            let (objective_rel_diff, max_dq, max_dqdot, max_dc, close) =
+                differences(reference, o, tol);
             let (verdict, better) = match (reference.succeeded(), o.succeeded()) {
                 (true, true) => {
-                    if objective_rel_diff <= tol.objective
-                        && max_dq <= tol.states
-                        && max_dqdot <= tol.states
-                    {
+                    if close {
                         ("agree", None)
                     } else {
                         ("disagree", better(reference, o))
@@ -218,6 +381,7 @@ pub fn compare(runs: &[&Run], tol: &Tolerances) -> Option<Comparison> {
                 iteration_ratio: o.iterations as f64 / reference.iterations.max(1) as f64,
                 verdict: verdict.to_string(),
                 better,
+                cross_check: None,
             }
         })
         .collect();
@@ -305,13 +469,41 @@ pub fn text_report(cs: &[Comparison], tol: &Tolerances) -> String {
                 p.other, p.reference, p.verdict, p.objective_rel_diff, p.max_dq, p.max_dqdot, p.max_dc, p.time_ratio, p.iteration_ratio
             );
             out.push_str(&reason);
+            if let Some(x) = &p.cross_check {
+                let _ = writeln!(
+                    out,
+                    "      cross-check: {} from {}'s solution: {} {:.8e} in {} it ({:.2} s), rel objective diff {:.2e}, max |dq| {:.2e}, max |dqdot| {:.2e}: {}\n      ({})",
+                    x.backend, x.from, x.status, x.objective, x.iterations, x.wall_s, x.objective_rel_diff, x.max_dq, x.max_dqdot, x.verdict, x.reading
+                );
+            }
         }
     }
     let (agree, total) = cs.iter().flat_map(|c| &c.pairs).fold((0, 0), |(a, t), p| {
         (a + usize::from(p.verdict == "agree"), t + 1)
     });
     let _ = writeln!(out, "\n{agree} of {total} comparisons agree");
+    let checked: Vec<&CrossCheck> = cs
+        .iter()
+        .flat_map(|c| &c.pairs)
+        .filter_map(|p| p.cross_check.as_ref())
+        .collect();
+    if !checked.is_empty() {
+        let accepted = checked.iter().filter(|x| x.verdict == "agree").count();
+        let _ = writeln!(
+            out,
+            "cross-checks: in {accepted} of {} the worse backend, started from the better solution, agrees with it",
+            checked.len()
+        );
+    }
     out
+}
+
+/// A pair's cross-check in a few words, for the reports' tables.
+pub fn cross_check_words(x: &CrossCheck) -> String {
+    format!(
+        "cross-check: {} from {}'s solution {} {:.6e} in {} it, {}: {}",
+        x.backend, x.from, x.status, x.objective, x.iterations, x.verdict, x.reading
+    )
 }
 
 /// The comparison as Markdown.
@@ -330,11 +522,14 @@ pub fn markdown_report(cs: &[Comparison], tol: &Tolerances) -> String {
             let (pair_cols, verdict) = match k.checked_sub(1).and_then(|i| c.pairs.get(i)) {
                 None => ("reference | | | |".to_string(), String::new()),
                 Some(p) => {
-                    let v = match (&p.verdict[..], &p.better) {
+                    let mut v = match (&p.verdict[..], &p.better) {
                         ("agree", _) => "agree".to_string(),
                         (v, Some(b)) => format!("**{v}** (better: {b}; {})", p.reason),
                         (v, None) => format!("**{v}**"),
                     };
+                    if let Some(x) = &p.cross_check {
+                        let _ = write!(v, "; {}", cross_check_words(x));
+                    }
                     (
                         format!(
                             "{:.2e} | {:.2e} | {:.2e} | {:.2e} | {:.2}",
@@ -452,6 +647,85 @@ mod tests {
         let c = compare(&[&a, &b], &Tolerances::default()).unwrap();
         assert_eq!(c.pairs[0].verdict, "one failed");
         assert_eq!(c.pairs[0].better.as_deref(), Some("ipopt"));
+    }
+
+    #[test]
+    fn a_cross_check_solves_the_worse_backend_again_from_the_better_solution() {
+        let ipopt = run("ipopt", "solved", 2.0, 0.0, vec![0.0; 4]);
+        let sqp = run("sqp", "solved", 1.5, 0.0, vec![0.1; 4]);
+        let nlopt = run("nlopt", "time_limit", 9.0, 0.5, vec![0.3; 4]);
+        let runs = [ipopt.clone(), sqp.clone(), nlopt.clone()];
+        let tol = Tolerances::default();
+        let mut cs = compare_all(&runs, &tol);
+        // ipopt (the reference) is worse than sqp and better than nlopt,
+        // which failed: each pair has its worse backend solved again.
+        assert_eq!(
+            cross_check_plan(&cs),
+            [
+                (0, 0, "ipopt".to_string(), "sqp".to_string()),
+                (0, 1, "nlopt".to_string(), "ipopt".to_string())
+            ]
+        );
+        let mut asked = Vec::new();
+        cross_check(&mut cs, &runs, &tol, |worse, better| {
+            asked.push((worse.backend.clone(), better.backend.clone()));
+            // ipopt from sqp's point stays there; nlopt from ipopt's leaves it.
+            Some(if worse.backend == "ipopt" {
+                run("ipopt", "solved", 1.5 * (1.0 + 1e-9), 0.0, vec![0.1; 4])
+            } else {
+                run("nlopt", "solved", 2.5, 0.0, vec![0.2; 4])
+            })
+        });
+        assert_eq!(asked.len(), 2);
+        let x = cs[0].pairs[0].cross_check.as_ref().unwrap();
+        assert_eq!(
+            (&x.backend[..], &x.from[..], &x.verdict[..]),
+            ("ipopt", "sqp", "agree")
+        );
+        assert!(
+            x.reading.contains("different local optima"),
+            "{}",
+            x.reading
+        );
+        let y = cs[0].pairs[1].cross_check.as_ref().unwrap();
+        assert_eq!((&y.from[..], &y.verdict[..]), ("ipopt", "disagree"));
+        assert!((y.objective_rel_diff - 0.25).abs() < 1e-12);
+        let text = text_report(&cs, &tol);
+        assert!(
+            text.contains("cross-check: ipopt from sqp's solution: solved")
+                && text.contains("cross-checks: in 1 of 2 the worse backend"),
+            "{text}"
+        );
+        assert!(markdown_report(&cs, &tol).contains("cross-check: nlopt from ipopt's solution"));
+    }
+
+    #[test]
+    fn agreeing_pairs_and_pairs_without_a_converged_solution_are_not_cross_checked() {
+        let a = run("ipopt", "solved", 2.0, 0.0, vec![0.0; 4]);
+        let b = run("sqp", "solved", 2.0, 0.0, vec![0.0; 4]);
+        let tol = Tolerances::default();
+        assert!(cross_check_plan(&compare_all(&[a, b], &tol)).is_empty());
+        let a = run("ipopt", "iteration_limit", 2.0, 0.0, vec![0.0; 4]);
+        let b = run("sqp", "infeasible", 1.0, 1.0, vec![0.0; 4]);
+        assert!(cross_check_plan(&compare_all(&[a, b], &tol)).is_empty());
+    }
+
+    #[test]
+    fn a_cross_check_that_fails_or_follows_a_failure_says_so() {
+        let from = run("ipopt", "solved", 2.0, 0.0, vec![0.0; 4]);
+        let tol = Tolerances::default();
+        let failed = run("nlopt", "time_limit", 2.0, 0.0, vec![0.0; 4]);
+        let x = CrossCheck::new(&from, &failed, "one failed", &tol);
+        assert_eq!(x.verdict, "failed");
+        assert!(x.reading.contains("ended time_limit"), "{}", x.reading);
+        let stays = run("nlopt", "solved", 2.0, 0.0, vec![0.0; 4]);
+        let x = CrossCheck::new(&from, &stays, "one failed", &tol);
+        assert_eq!(x.verdict, "agree");
+        assert!(
+            x.reading.contains("failed on the way there"),
+            "{}",
+            x.reading
+        );
     }
 
     #[test]

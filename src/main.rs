@@ -161,6 +161,11 @@ enum Command {
         /// Show no progress of the solves on standard error.
         #[arg(long)]
         quiet: bool,
+        /// Where two backends disagree (or one fails), solve the worse one
+        /// again from the better one's solution and report whether it then
+        /// agrees (`cross_check` in the comparison).
+        #[arg(long)]
+        cross_check: bool,
     },
     /// Validate model files without solving.
     Check {
@@ -193,6 +198,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
             report,
             json,
             quiet,
+            cross_check,
         } => compare(
             &model,
             &backends,
@@ -203,6 +209,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
             report,
             json,
             quiet,
+            cross_check,
         ),
         Command::Sweep {
             action: Some(SweepAction::Merge { dir }),
@@ -723,6 +730,7 @@ fn compare(
     report: Option<PathBuf>,
     json: Option<PathBuf>,
     quiet: bool,
+    cross_check: bool,
 ) -> Result<ExitCode> {
     use optcon::compare::{compare_all, text_report, Tolerances};
     let tol = Tolerances::parse(agree_tol).map_err(anyhow::Error::msg)?;
@@ -749,6 +757,13 @@ fn compare(
         ..Options::default()
     };
     let mut runs = Vec::new();
+    // With --cross-check, each solve with its criterion and backend.
+    let mut kept: Vec<(Criterion, optcon::Backend, optcon::Solved)> = Vec::new();
+    let progress = if quiet {
+        Progress::Quiet
+    } else {
+        Progress::Line
+    };
     println!("{}", optcon::tables::solve_header());
     for &c in &criteria {
         for &b in &backends {
@@ -764,24 +779,45 @@ fn compare(
                 grid,
                 starts: 1,
                 options: options.clone(),
-                progress: if quiet {
-                    Progress::Quiet
-                } else {
-                    Progress::Line
-                },
+                progress,
                 force,
             };
             match solve_case(&case) {
                 Ok(s) => {
                     println!("{}", optcon::tables::solve_line(&s.run));
-                    runs.push(s.run);
+                    runs.push(s.run.clone());
+                    if cross_check {
+                        kept.push((c, b, s));
+                    }
                 }
                 Err(e @ optcon::Error::TooLarge { .. }) => println!("refused: {e}"),
                 Err(e) => return Err(e.into()),
             }
         }
     }
-    let comparisons = compare_all(&runs, &tol);
+    let mut comparisons = compare_all(&runs, &tol);
+    if cross_check {
+        let find = |r: &optcon::Run| {
+            kept.iter()
+                .find(|k| k.2.run.backend == r.backend && k.2.run.criterion == r.criterion)
+        };
+        optcon::compare::cross_check(&mut comparisons, &runs, &tol, |worse, better| {
+            let ((criterion, _, from), (_, backend, _)) = (find(better)?, find(worse)?);
+            let case = Case {
+                model: &file,
+                variant: None,
+                criterion: *criterion,
+                backend: *backend,
+                grid,
+                starts: 1,
+                options: options.clone(),
+                progress,
+                force,
+            };
+            let again = optcon::solve_case_from(&case, Some(from)).ok()?;
+            Some(again.run)
+        });
+    }
     println!("\n{}", text_report(&comparisons, &tol));
     if let Some(p) = &report {
         for f in optcon::report::write_comparison(p, &[&file], &runs, &comparisons, &tol)? {

@@ -567,3 +567,51 @@ fn a_time_limit_ends_with_its_status_and_the_last_iterate_written() {
     assert!(iterations < 20, "{iterations} iterations");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn compare_cross_checks_a_disagreement_from_the_better_solution() {
+    let dir = std::env::temp_dir().join(format!("optcon-cli-cross-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let json = dir.join("compare.json");
+    let out = optcon()
+        .args([
+            "compare",
+            "arm_sagittal",
+            "--backends",
+            "ipopt,sqp",
+            "--criterion",
+            "ct",
+            "--cross-check",
+            "--quiet",
+            "--json",
+            json.to_str().unwrap(),
+        ])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
+    let pair = &v["comparison"][0]["pairs"][0];
+    // The exit status says whether the first solves agree; the cross-check
+    // runs only where they do not.
+    if pair["verdict"] == "agree" {
+        assert!(out.status.success(), "{text}");
+        assert!(pair["cross_check"].is_null(), "{pair}");
+    } else {
+        assert_eq!(out.status.code(), Some(1), "{text}");
+        let x = &pair["cross_check"];
+        let worse = if pair["better"] == "ipopt" {
+            "sqp"
+        } else {
+            "ipopt"
+        };
+        assert_eq!(x["backend"], worse, "{pair}");
+        assert_eq!(x["from"], pair["better"], "{pair}");
+        assert!(
+            text.contains(&format!("cross-check: {worse} from"))
+                && text.contains("cross-checks: in"),
+            "{text}"
+        );
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}

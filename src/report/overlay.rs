@@ -252,7 +252,13 @@ pub fn compare_page(
                     } else {
                         Mark::Bad
                     }),
-                    Cell::new(p.reason.clone()),
+                    Cell::new(match &p.cross_check {
+                        Some(x) if p.reason.is_empty() => crate::compare::cross_check_words(x),
+                        Some(x) => {
+                            format!("{}; {}", p.reason, crate::compare::cross_check_words(x))
+                        }
+                        None => p.reason.clone(),
+                    }),
                 ]
             })
             .collect();

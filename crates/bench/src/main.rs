@@ -5,8 +5,8 @@
 //!
 //! `cargo run --release -p bench -- --backend ipopt|nlopt|sqp|all [--model NAME]...
 //! [--criterion cc|ct|qj|qa|qv|all] [--nt N | --grid 16,32,64] [--nk N] [--json FILE]
-//! [--report FILE.md|DIR] [--agree-tol OBJ[,STATES]] [--continuation] [--repeat N] [--peer casadi [--install-peer]]
-//! [--quiet]`
+//! [--report FILE.md|DIR] [--agree-tol OBJ[,STATES]] [--cross-check] [--continuation] [--repeat N]
+//! [--peer casadi [--install-peer]] [--quiet]`
 //!
 //! On a terminal, standard error shows a progress bar over the cases (the
 //! case being solved, the time elapsed and an estimate of the time left);
@@ -103,6 +103,12 @@ struct Args {
     /// No progress bar on standard error.
     #[arg(long)]
     quiet: bool,
+    /// Where two backends disagree (or one fails), solve the worse one again
+    /// from the better one's solution and report whether it then agrees
+    /// (`cross_check` in the comparison): a backend that accepts the other's
+    /// optimum ended at another local optimum, not in error.
+    #[arg(long, conflicts_with = "continuation")]
+    cross_check: bool,
 }
 
 #[derive(Serialize)]
@@ -256,6 +262,84 @@ fn scaling(runs: &[Run]) -> Vec<Scaling> {
         });
     }
     out
+}
+
+/// A cross-check's case and pair: model, variant, criterion, N_t, N_k,
+/// the pair's reference and other backend.
+type CheckKey = (String, Option<String>, String, usize, usize, String, String);
+
+/// The cross-checks of one model's grid (`--cross-check`): each pair of
+/// `block`'s solves that disagrees, or where one failed, has its worse
+/// backend solved again from the better one's solution; the results go
+/// into `checks`.
+#[allow(clippy::too_many_arguments)]
+fn cross_check_block(
+    block: &[(
+        Option<&mechanics::file::Variant>,
+        Criterion,
+        Backend,
+        optcon::Solved,
+    )],
+    model: &mechanics::ModelFile,
+    grid: GridOverride,
+    options: &nlp::Options,
+    args: &Args,
+    tol: &Tolerances,
+    checks: &mut BTreeMap<CheckKey, optcon::compare::CrossCheck>,
+) {
+    let runs: Vec<Run> = block.iter().map(|b| b.3.run.clone()).collect();
+    let mut cs = compare_all(&runs, tol);
+    let same = |a: &Run, b: &Run| {
+        (&a.model, &a.variant, &a.criterion, a.nt, a.nk)
+            == (&b.model, &b.variant, &b.criterion, b.nt, b.nk)
+    };
+    optcon::compare::cross_check(&mut cs, &runs, tol, |worse, better| {
+        let entry = |r: &Run| {
+            block
+                .iter()
+                .find(|b| same(&b.3.run, r) && b.3.run.backend == r.backend)
+        };
+        let ((variant, criterion, _, from), (_, _, backend, _)) = (entry(better)?, entry(worse)?);
+        let case = Case {
+            model,
+            variant: *variant,
+            criterion: *criterion,
+            backend: *backend,
+            grid,
+            starts: 1,
+            options: options.clone(),
+            progress: optcon::progress::Progress::Quiet,
+            force: args.force,
+        };
+        let again = solve_case_from(&case, Some(from)).ok()?;
+        println!(
+            "    cross-check: {} {} {} from {}'s solution: {} {:.8e} in {} iterations",
+            worse.model,
+            worse.criterion,
+            worse.backend,
+            better.backend,
+            again.run.status,
+            again.run.objective,
+            again.run.iterations
+        );
+        Some(again.run)
+    });
+    for c in cs {
+        for p in c.pairs {
+            if let Some(x) = p.cross_check {
+                let key = (
+                    c.model.clone(),
+                    c.variant.clone(),
+                    c.criterion.clone(),
+                    c.nt,
+                    c.nk,
+                    p.reference,
+                    p.other,
+                );
+                checks.insert(key, x);
+            }
+        }
+    }
 }
 
 /// [`solve_case_from`] `repeat` times, keeping the fastest solve. The
@@ -562,6 +646,8 @@ fn run(args: Args) -> Result<()> {
         .map(|dir| pages::Pages::new(dir.clone()));
     // The last solution of each case on a coarser grid (--continuation).
     let mut previous: BTreeMap<CaseKey, optcon::Solved> = BTreeMap::new();
+    // --cross-check: each examined pair's result, by case and pair.
+    let mut checks: BTreeMap<CheckKey, optcon::compare::CrossCheck> = BTreeMap::new();
     let mut grids = grids;
     if args.continuation {
         grids.sort_by_key(|g| g.nt);
@@ -572,6 +658,14 @@ fn run(args: Args) -> Result<()> {
             problems.extend(model.problem.variants.iter().map(Some));
         }
         for grid in &grids {
+            // With --cross-check: this grid's solves, for the cross-checks
+            // once every backend has solved it.
+            let mut block: Vec<(
+                Option<&mechanics::file::Variant>,
+                Criterion,
+                Backend,
+                optcon::Solved,
+            )> = Vec::new();
             for &backend in &usable {
                 println!("\n== {} ({}) with {backend}", model.name, model.title);
                 println!("{}", solve_header());
@@ -665,6 +759,9 @@ fn run(args: Args) -> Result<()> {
                         if args.continuation && s.run.succeeded() {
                             runs.push(s.run.clone());
                             previous.insert(key, s);
+                        } else if args.cross_check {
+                            runs.push(s.run.clone());
+                            block.push((*variant, criterion, backend, s));
                         } else {
                             previous.remove(&key);
                             runs.push(s.run);
@@ -687,6 +784,9 @@ fn run(args: Args) -> Result<()> {
                     out.runs.extend(runs);
                 }
             }
+            if args.cross_check && usable.len() > 1 {
+                cross_check_block(&block, model, *grid, &options, &args, &tol, &mut checks);
+            }
         }
     }
     drop(bar);
@@ -700,6 +800,20 @@ fn run(args: Args) -> Result<()> {
     }
     if usable.len() > 1 {
         out.comparison = compare_all(&out.runs, &tol);
+        for c in &mut out.comparison {
+            for p in &mut c.pairs {
+                let key = (
+                    c.model.clone(),
+                    c.variant.clone(),
+                    c.criterion.clone(),
+                    c.nt,
+                    c.nk,
+                    p.reference.clone(),
+                    p.other.clone(),
+                );
+                p.cross_check = checks.remove(&key);
+            }
+        }
         println!("\n{}", text_report(&out.comparison, &tol));
     }
     if let Some(path) = &args.report {

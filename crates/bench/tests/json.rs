@@ -228,3 +228,44 @@ fn a_repeat_count_of_zero_is_refused() {
         String::from_utf8_lossy(&out.stderr)
     );
 }
+
+#[test]
+fn a_cross_check_solves_the_worse_backend_again_from_the_better_solution() {
+    // The SQP held to two iterations fails from the common start; started
+    // from Ipopt's solution (with its multipliers) it converges there.
+    let args = [
+        "--backend",
+        "ipopt,sqp",
+        "--model",
+        "arm_sagittal",
+        "--criterion",
+        "cc",
+        "--no-variants",
+        "--option",
+        "sqp:max_iter=2",
+        "--quiet",
+    ];
+    let plain = bench_json("no-cross-check", &args);
+    let pair = &plain["comparison"][0]["pairs"][0];
+    assert_eq!(pair["verdict"], "one failed", "{pair}");
+    assert!(pair["cross_check"].is_null(), "{pair}");
+    let v = bench_json("cross-check", &[&args[..], &["--cross-check"]].concat());
+    let pair = &v["comparison"][0]["pairs"][0];
+    let x = &pair["cross_check"];
+    assert_eq!(
+        (&x["backend"], &x["from"], &x["status"], &x["verdict"]),
+        (
+            &serde_json::json!("sqp"),
+            &serde_json::json!("ipopt"),
+            &serde_json::json!("solved"),
+            &serde_json::json!("agree")
+        ),
+        "{pair}"
+    );
+    let ipopt = v["runs"][0]["objective"].as_f64().unwrap();
+    let again = x["objective"].as_f64().unwrap();
+    assert!((again - ipopt).abs() <= 1e-6 * ipopt.abs(), "{x}");
+    assert!(x["iterations"].as_u64().unwrap() <= 2, "{x}");
+    // The cross-check's solve is not a run of its own.
+    assert_eq!(v["runs"].as_array().unwrap().len(), 2);
+}
