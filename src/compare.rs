@@ -156,6 +156,27 @@ fn differences(a: &Run, b: &Run, tol: &Tolerances) -> (f64, f64, f64, f64, bool)
 }
 
 impl CrossCheck {
+    /// A cross-check of `backend` from `from`'s solution that could not run.
+    pub fn not_run(from: &Run, backend: &str, why: &str) -> CrossCheck {
+        CrossCheck {
+            backend: backend.to_string(),
+            from: from.backend.clone(),
+            status: "not run".into(),
+            iterations: 0,
+            wall_s: 0.0,
+            objective: f64::NAN,
+            max_violation: f64::NAN,
+            objective_rel_diff: f64::NAN,
+            max_dq: f64::NAN,
+            max_dqdot: f64::NAN,
+            verdict: "failed".into(),
+            reading: format!(
+                "{backend} could not be solved from {}'s solution: {why}",
+                from.backend
+            ),
+        }
+    }
+
     /// `again` (the worse backend, started from `from`'s solution) against
     /// `from`; `first` is the pair's verdict from the common start.
     pub fn new(from: &Run, again: &Run, first: &str, tol: &Tolerances) -> CrossCheck {
@@ -181,6 +202,14 @@ impl CrossCheck {
                 "agree",
                 format!(
                     "{} stays at {}'s solution, which meets its own convergence test: the first solves ended at different local optima, or one stopped early",
+                    again.backend, from.backend
+                ),
+            )
+        } else if rel <= tol.objective {
+            (
+                "disagree",
+                format!(
+                    "{} leaves {}'s solution for the same objective ({rel:.1e}) with other states: the optimum is flat along some direction",
                     again.backend, from.backend
                 ),
             )
@@ -210,29 +239,37 @@ impl CrossCheck {
     }
 }
 
-/// The pairs a cross-check examines: each that disagrees or where one
-/// backend failed, with a better solution that converged. Yields
-/// (comparison, pair, the backend to solve again, the backend to start it
-/// from).
+/// The pairs a cross-check examines, and from which solution: where they
+/// disagree, the worse backend from the better solution; where one failed,
+/// the failed backend from the converged one's (even where the failed one
+/// stopped lower, by a violation within [`FEASIBLE`]). Yields (comparison,
+/// pair, the backend to solve again, the backend to start it from).
 pub fn cross_check_plan(cs: &[Comparison]) -> Vec<(usize, usize, String, String)> {
     let mut plan = Vec::new();
     for (k, c) in cs.iter().enumerate() {
+        let converged = |b: &str| {
+            c.results
+                .iter()
+                .any(|r| r.backend == b && matches!(r.status.as_str(), "solved" | "acceptable"))
+        };
         for (j, p) in c.pairs.iter().enumerate() {
-            let Some(better) = p.better.as_deref() else {
+            let from = match &p.verdict[..] {
+                "disagree" => p.better.clone(),
+                "one failed" => [&p.reference, &p.other]
+                    .into_iter()
+                    .find(|b| converged(b))
+                    .cloned(),
+                _ => None,
+            };
+            let Some(from) = from.filter(|b| converged(b)) else {
                 continue;
             };
-            let converged = c.results.iter().any(|r| {
-                r.backend == better && matches!(r.status.as_str(), "solved" | "acceptable")
-            });
-            if !(p.verdict == "disagree" || p.verdict == "one failed") || !converged {
-                continue;
-            }
-            let worse = if better == p.reference {
+            let worse = if from == p.reference {
                 &p.other
             } else {
                 &p.reference
             };
-            plan.push((k, j, worse.clone(), better.to_string()));
+            plan.push((k, j, worse.clone(), from));
         }
     }
     plan
@@ -240,12 +277,12 @@ pub fn cross_check_plan(cs: &[Comparison]) -> Vec<(usize, usize, String, String)
 
 /// Runs the cross-checks of [`cross_check_plan`] on `cs`, whose runs are
 /// `runs`: `solve(worse, better)` solves the case of run `worse` again with
-/// its backend from run `better`'s solution (`None` where it cannot).
+/// its backend from run `better`'s solution, or says why it could not.
 pub fn cross_check(
     cs: &mut [Comparison],
     runs: &[Run],
     tol: &Tolerances,
-    mut solve: impl FnMut(&Run, &Run) -> Option<Run>,
+    mut solve: impl FnMut(&Run, &Run) -> Result<Run, String>,
 ) {
     for (k, j, worse, better) in cross_check_plan(cs) {
         let c = &cs[k];
@@ -262,10 +299,11 @@ pub fn cross_check(
         let (Some(w), Some(b)) = (find(&worse), find(&better)) else {
             continue;
         };
-        if let Some(again) = solve(w, b) {
-            let first = cs[k].pairs[j].verdict.clone();
-            cs[k].pairs[j].cross_check = Some(CrossCheck::new(b, &again, &first, tol));
-        }
+        let first = cs[k].pairs[j].verdict.clone();
+        cs[k].pairs[j].cross_check = Some(match solve(w, b) {
+            Ok(again) => CrossCheck::new(b, &again, &first, tol),
+            Err(why) => CrossCheck::not_run(b, &worse, &why),
+        });
     }
 }
 
@@ -469,7 +507,9 @@ pub fn text_report(cs: &[Comparison], tol: &Tolerances) -> String {
                 p.other, p.reference, p.verdict, p.objective_rel_diff, p.max_dq, p.max_dqdot, p.max_dc, p.time_ratio, p.iteration_ratio
             );
             out.push_str(&reason);
-            if let Some(x) = &p.cross_check {
+            if let Some(x) = p.cross_check.as_ref().filter(|x| x.status == "not run") {
+                let _ = writeln!(out, "      cross-check: failed ({})", x.reading);
+            } else if let Some(x) = &p.cross_check {
                 let _ = writeln!(
                     out,
                     "      cross-check: {} from {}'s solution: {} {:.8e} in {} it ({:.2} s), rel objective diff {:.2e}, max |dq| {:.2e}, max |dqdot| {:.2e}: {}\n      ({})",
@@ -500,6 +540,9 @@ pub fn text_report(cs: &[Comparison], tol: &Tolerances) -> String {
 
 /// A pair's cross-check in a few words, for the reports' tables.
 pub fn cross_check_words(x: &CrossCheck) -> String {
+    if x.status == "not run" {
+        return format!("cross-check failed: {}", x.reading);
+    }
     format!(
         "cross-check: {} from {}'s solution {} {:.6e} in {} it, {}: {}",
         x.backend, x.from, x.status, x.objective, x.iterations, x.verdict, x.reading
@@ -670,7 +713,7 @@ mod tests {
         cross_check(&mut cs, &runs, &tol, |worse, better| {
             asked.push((worse.backend.clone(), better.backend.clone()));
             // ipopt from sqp's point stays there; nlopt from ipopt's leaves it.
-            Some(if worse.backend == "ipopt" {
+            Ok(if worse.backend == "ipopt" {
                 run("ipopt", "solved", 1.5 * (1.0 + 1e-9), 0.0, vec![0.1; 4])
             } else {
                 run("nlopt", "solved", 2.5, 0.0, vec![0.2; 4])
@@ -689,6 +732,7 @@ mod tests {
         );
         let y = cs[0].pairs[1].cross_check.as_ref().unwrap();
         assert_eq!((&y.from[..], &y.verdict[..]), ("ipopt", "disagree"));
+        assert!(y.reading.contains("stops 2.5e-1 apart"), "{}", y.reading);
         assert!((y.objective_rel_diff - 0.25).abs() < 1e-12);
         let text = text_report(&cs, &tol);
         assert!(
@@ -697,6 +741,20 @@ mod tests {
             "{text}"
         );
         assert!(markdown_report(&cs, &tol).contains("cross-check: nlopt from ipopt's solution"));
+    }
+
+    #[test]
+    fn a_failed_backend_is_solved_again_even_where_it_stopped_lower() {
+        // nlopt ended with an error 1e-9 below ipopt's objective, within the
+        // feasibility it is judged by: the better solution, but not a converged one.
+        let a = run("ipopt", "solved", 2.0, 0.0, vec![0.0; 4]);
+        let b = run("nlopt", "numerical_error", 2.0 - 2e-9, 5e-7, vec![0.0; 4]);
+        let cs = compare_all(&[a, b], &Tolerances::default());
+        assert_eq!(cs[0].pairs[0].better.as_deref(), Some("nlopt"));
+        assert_eq!(
+            cross_check_plan(&cs),
+            [(0, 0, "nlopt".to_string(), "ipopt".to_string())]
+        );
     }
 
     #[test]
@@ -718,6 +776,10 @@ mod tests {
         let x = CrossCheck::new(&from, &failed, "one failed", &tol);
         assert_eq!(x.verdict, "failed");
         assert!(x.reading.contains("ended time_limit"), "{}", x.reading);
+        let flat = run("nlopt", "solved", 2.0, 0.0, vec![0.0, 1e-3, 0.0, 0.0]);
+        let x = CrossCheck::new(&from, &flat, "disagree", &tol);
+        assert_eq!(x.verdict, "disagree");
+        assert!(x.reading.contains("the optimum is flat"), "{}", x.reading);
         let stays = run("nlopt", "solved", 2.0, 0.0, vec![0.0; 4]);
         let x = CrossCheck::new(&from, &stays, "one failed", &tol);
         assert_eq!(x.verdict, "agree");
@@ -726,6 +788,19 @@ mod tests {
             "{}",
             x.reading
         );
+        // A solve that cannot run is a failed cross-check with the reason.
+        let b = run("nlopt", "time_limit", 3.0, 0.5, vec![0.0; 4]);
+        let runs = [from.clone(), b];
+        let mut cs = compare_all(&runs, &tol);
+        cross_check(&mut cs, &runs, &tol, |_, _| Err("no memory".into()));
+        let x = cs[0].pairs[0].cross_check.as_ref().unwrap();
+        assert_eq!((&x.verdict[..], &x.status[..]), ("failed", "not run"));
+        assert!(
+            x.reading.ends_with("from ipopt's solution: no memory"),
+            "{}",
+            x.reading
+        );
+        assert!(text_report(&cs, &tol).contains("cross-check: failed (nlopt could not be solved"));
     }
 
     #[test]

@@ -802,7 +802,10 @@ fn compare(
                 .find(|k| k.2.run.backend == r.backend && k.2.run.criterion == r.criterion)
         };
         optcon::compare::cross_check(&mut comparisons, &runs, &tol, |worse, better| {
-            let ((criterion, _, from), (_, backend, _)) = (find(better)?, find(worse)?);
+            let (Some((criterion, _, from)), Some((_, backend, _))) = (find(better), find(worse))
+            else {
+                return Err("its solves are not at hand".into());
+            };
             let case = Case {
                 model: &file,
                 variant: None,
@@ -814,8 +817,8 @@ fn compare(
                 progress,
                 force,
             };
-            let again = optcon::solve_case_from(&case, Some(from)).ok()?;
-            Some(again.run)
+            let again = optcon::solve_case_from(&case, Some(from)).map_err(|e| e.to_string())?;
+            Ok(again.run)
         });
     }
     println!("\n{}", text_report(&comparisons, &tol));

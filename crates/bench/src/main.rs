@@ -299,7 +299,11 @@ fn cross_check_block(
                 .iter()
                 .find(|b| same(&b.3.run, r) && b.3.run.backend == r.backend)
         };
-        let ((variant, criterion, _, from), (_, _, backend, _)) = (entry(better)?, entry(worse)?);
+        let (Some((variant, criterion, _, from)), Some((_, _, backend, _))) =
+            (entry(better), entry(worse))
+        else {
+            return Err("its solves are not at hand".into());
+        };
         let case = Case {
             model,
             variant: *variant,
@@ -311,7 +315,13 @@ fn cross_check_block(
             progress: optcon::progress::Progress::Quiet,
             force: args.force,
         };
-        let again = solve_case_from(&case, Some(from)).ok()?;
+        let again = solve_case_from(&case, Some(from)).map_err(|e| {
+            println!(
+                "    cross-check: {} {} {} from {}'s solution could not run: {e}",
+                worse.model, worse.criterion, worse.backend, better.backend
+            );
+            e.to_string()
+        })?;
         println!(
             "    cross-check: {} {} {} from {}'s solution: {} {:.8e} in {} iterations",
             worse.model,
@@ -322,7 +332,7 @@ fn cross_check_block(
             again.run.objective,
             again.run.iterations
         );
-        Some(again.run)
+        Ok(again.run)
     });
     for c in cs {
         for p in c.pairs {
