@@ -7,6 +7,10 @@
 //! they *disagree*, and the report says which is better: the lower objective
 //! among the feasible ones (max violation <= [`FEASIBLE`]).
 
+mod cross_check;
+
+pub use cross_check::{cross_check, cross_check_plan, cross_check_words, CrossCheck};
+
 use crate::run::Run;
 use serde::Serialize;
 use std::fmt::Write;
@@ -73,6 +77,13 @@ pub struct BackendResult {
     pub max_violation: f64,
 }
 
+impl BackendResult {
+    /// Whether it converged (as [`Run::succeeded`]).
+    pub fn succeeded(&self) -> bool {
+        matches!(self.status.as_str(), "solved" | "acceptable")
+    }
+}
+
 /// The reference against one other backend.
 #[derive(Debug, Clone, Serialize)]
 pub struct Pair {
@@ -100,48 +111,9 @@ pub struct Pair {
     pub reason: String,
     /// Where they disagree or one failed and a cross-check was asked for
     /// (`--cross-check`): the worse backend solved again from the better
-    /// one's solution.
+    /// one's solution. `None` too where neither solution converged, or
+    /// neither is feasible enough to be the better one.
     pub cross_check: Option<CrossCheck>,
-}
-
-/// A disagreement examined: the worse backend of a pair solved again,
-/// started from the better one's solution (its primal values, and its
-/// multipliers where the backend takes them), and compared with it by the
-/// same tolerances.
-///
-/// Where it then agrees, the better point meets the worse backend's own
-/// convergence test too: the two first solves ended at different local
-/// optima (or one stopped early), which a non-convex NLP allows, and
-/// neither backend is in error. Where it leaves the point or fails, the
-/// disagreement is one to look into: their convergence tests or constraint
-/// tolerances part there.
-#[derive(Debug, Clone, Serialize)]
-pub struct CrossCheck {
-    /// The backend solved again.
-    pub backend: String,
-    /// The backend whose solution it started from (the better one).
-    pub from: String,
-    /// Its status.
-    pub status: String,
-    /// Its iterations.
-    pub iterations: usize,
-    /// Its wall time (s).
-    pub wall_s: f64,
-    /// Its objective.
-    pub objective: f64,
-    /// Its max violation.
-    pub max_violation: f64,
-    /// |f − f_from| / max(|f_from|, 1e-12).
-    pub objective_rel_diff: f64,
-    /// max |Δq| against the starting solution.
-    pub max_dq: f64,
-    /// max |Δq̇| against the starting solution.
-    pub max_dqdot: f64,
-    /// `agree` (it stays at the better solution), `disagree` (it converges
-    /// elsewhere) or `failed`.
-    pub verdict: String,
-    /// What that says, in words.
-    pub reading: String,
 }
 
 /// Whether two runs agree by the tolerances, and their differences:
@@ -153,158 +125,6 @@ fn differences(a: &Run, b: &Run, tol: &Tolerances) -> (f64, f64, f64, f64, bool)
     let dc = max_abs_diff(&a.C, &b.C, |_| true);
     let agree = rel <= tol.objective && dq <= tol.states && dqdot <= tol.states;
     (rel, dq, dqdot, dc, agree)
-}
-
-impl CrossCheck {
-    /// A cross-check of `backend` from `from`'s solution that could not run.
-    pub fn not_run(from: &Run, backend: &str, why: &str) -> CrossCheck {
-        CrossCheck {
-            backend: backend.to_string(),
-            from: from.backend.clone(),
-            status: "not run".into(),
-            iterations: 0,
-            wall_s: 0.0,
-            objective: f64::NAN,
-            max_violation: f64::NAN,
-            objective_rel_diff: f64::NAN,
-            max_dq: f64::NAN,
-            max_dqdot: f64::NAN,
-            verdict: "failed".into(),
-            reading: format!(
-                "{backend} could not be solved from {}'s solution: {why}",
-                from.backend
-            ),
-        }
-    }
-
-    /// `again` (the worse backend, started from `from`'s solution) against
-    /// `from`; `first` is the pair's verdict from the common start.
-    pub fn new(from: &Run, again: &Run, first: &str, tol: &Tolerances) -> CrossCheck {
-        let (rel, dq, dqdot, _, agree) = differences(from, again, tol);
-        let (verdict, reading) = if !again.succeeded() {
-            (
-                "failed",
-                format!(
-                    "{} ended {} from {}'s solution",
-                    again.backend, again.status, from.backend
-                ),
-            )
-        } else if agree && first == "one failed" {
-            (
-                "agree",
-                format!(
-                    "{} stays at {}'s solution, which meets its own convergence test: its first solve failed on the way there, not at the optimum",
-                    again.backend, from.backend
-                ),
-            )
-        } else if agree {
-            (
-                "agree",
-                format!(
-                    "{} stays at {}'s solution, which meets its own convergence test: the first solves ended at different local optima, or one stopped early",
-                    again.backend, from.backend
-                ),
-            )
-        } else if rel <= tol.objective {
-            (
-                "disagree",
-                format!(
-                    "{} leaves {}'s solution for the same objective ({rel:.1e}) with other states: the optimum is flat along some direction",
-                    again.backend, from.backend
-                ),
-            )
-        } else {
-            (
-                "disagree",
-                format!(
-                    "{} leaves {}'s solution and stops {rel:.1e} apart: not two local optima; the backends' convergence tests or constraint tolerances part here",
-                    again.backend, from.backend
-                ),
-            )
-        };
-        CrossCheck {
-            backend: again.backend.clone(),
-            from: from.backend.clone(),
-            status: again.status.clone(),
-            iterations: again.iterations,
-            wall_s: again.wall_s,
-            objective: again.objective,
-            max_violation: again.max_violation,
-            objective_rel_diff: rel,
-            max_dq: dq,
-            max_dqdot: dqdot,
-            verdict: verdict.to_string(),
-            reading,
-        }
-    }
-}
-
-/// The pairs a cross-check examines, and from which solution: where they
-/// disagree, the worse backend from the better solution; where one failed,
-/// the failed backend from the converged one's (even where the failed one
-/// stopped lower, by a violation within [`FEASIBLE`]). Yields (comparison,
-/// pair, the backend to solve again, the backend to start it from).
-pub fn cross_check_plan(cs: &[Comparison]) -> Vec<(usize, usize, String, String)> {
-    let mut plan = Vec::new();
-    for (k, c) in cs.iter().enumerate() {
-        let converged = |b: &str| {
-            c.results
-                .iter()
-                .any(|r| r.backend == b && matches!(r.status.as_str(), "solved" | "acceptable"))
-        };
-        for (j, p) in c.pairs.iter().enumerate() {
-            let from = match &p.verdict[..] {
-                "disagree" => p.better.clone(),
-                "one failed" => [&p.reference, &p.other]
-                    .into_iter()
-                    .find(|b| converged(b))
-                    .cloned(),
-                _ => None,
-            };
-            let Some(from) = from.filter(|b| converged(b)) else {
-                continue;
-            };
-            let worse = if from == p.reference {
-                &p.other
-            } else {
-                &p.reference
-            };
-            plan.push((k, j, worse.clone(), from));
-        }
-    }
-    plan
-}
-
-/// Runs the cross-checks of [`cross_check_plan`] on `cs`, whose runs are
-/// `runs`: `solve(worse, better)` solves the case of run `worse` again with
-/// its backend from run `better`'s solution, or says why it could not.
-pub fn cross_check(
-    cs: &mut [Comparison],
-    runs: &[Run],
-    tol: &Tolerances,
-    mut solve: impl FnMut(&Run, &Run) -> Result<Run, String>,
-) {
-    for (k, j, worse, better) in cross_check_plan(cs) {
-        let c = &cs[k];
-        let find = |backend: &str| {
-            runs.iter().find(|r| {
-                r.backend == backend
-                    && r.model == c.model
-                    && r.variant == c.variant
-                    && r.criterion == c.criterion
-                    && r.nt == c.nt
-                    && r.nk == c.nk
-            })
-        };
-        let (Some(w), Some(b)) = (find(&worse), find(&better)) else {
-            continue;
-        };
-        let first = cs[k].pairs[j].verdict.clone();
-        cs[k].pairs[j].cross_check = Some(match solve(w, b) {
-            Ok(again) => CrossCheck::new(b, &again, &first, tol),
-            Err(why) => CrossCheck::not_run(b, &worse, &why),
-        });
-    }
 }
 
 /// One case across backends.
@@ -507,14 +327,26 @@ pub fn text_report(cs: &[Comparison], tol: &Tolerances) -> String {
                 p.other, p.reference, p.verdict, p.objective_rel_diff, p.max_dq, p.max_dqdot, p.max_dc, p.time_ratio, p.iteration_ratio
             );
             out.push_str(&reason);
-            if let Some(x) = p.cross_check.as_ref().filter(|x| x.status == "not run") {
-                let _ = writeln!(out, "      cross-check: failed ({})", x.reading);
-            } else if let Some(x) = &p.cross_check {
-                let _ = writeln!(
-                    out,
-                    "      cross-check: {} from {}'s solution: {} {:.8e} in {} it ({:.2} s), rel objective diff {:.2e}, max |dq| {:.2e}, max |dqdot| {:.2e}: {}\n      ({})",
-                    x.backend, x.from, x.status, x.objective, x.iterations, x.wall_s, x.objective_rel_diff, x.max_dq, x.max_dqdot, x.verdict, x.reading
-                );
+            match p.cross_check.as_ref() {
+                Some(
+                    x @ CrossCheck {
+                        objective: Some(f),
+                        objective_rel_diff: Some(rel),
+                        max_dq: Some(dq),
+                        max_dqdot: Some(dqdot),
+                        ..
+                    },
+                ) => {
+                    let _ = writeln!(
+                        out,
+                        "      cross-check: {} from {}'s solution: {} {f:.8e} in {} it ({:.2} s), rel objective diff {rel:.2e}, max |dq| {dq:.2e}, max |dqdot| {dqdot:.2e}: {}\n      ({})",
+                        x.backend, x.from, x.status, x.iterations, x.wall_s, x.verdict, x.reading
+                    );
+                }
+                Some(x) => {
+                    let _ = writeln!(out, "      cross-check: failed ({})", x.reading);
+                }
+                None => {}
             }
         }
     }
@@ -536,17 +368,6 @@ pub fn text_report(cs: &[Comparison], tol: &Tolerances) -> String {
         );
     }
     out
-}
-
-/// A pair's cross-check in a few words, for the reports' tables.
-pub fn cross_check_words(x: &CrossCheck) -> String {
-    if x.status == "not run" {
-        return format!("cross-check failed: {}", x.reading);
-    }
-    format!(
-        "cross-check: {} from {}'s solution {} {:.6e} in {} it, {}: {}",
-        x.backend, x.from, x.status, x.objective, x.iterations, x.verdict, x.reading
-    )
 }
 
 /// The comparison as Markdown.
@@ -604,7 +425,13 @@ mod tests {
     use crate::run::Costs;
     use std::collections::BTreeMap;
 
-    fn run(backend: &str, status: &str, objective: f64, violation: f64, q: Vec<f64>) -> Run {
+    pub(super) fn run(
+        backend: &str,
+        status: &str,
+        objective: f64,
+        violation: f64,
+        q: Vec<f64>,
+    ) -> Run {
         Run {
             model: "m".into(),
             variant: None,
@@ -690,117 +517,6 @@ mod tests {
         let c = compare(&[&a, &b], &Tolerances::default()).unwrap();
         assert_eq!(c.pairs[0].verdict, "one failed");
         assert_eq!(c.pairs[0].better.as_deref(), Some("ipopt"));
-    }
-
-    #[test]
-    fn a_cross_check_solves_the_worse_backend_again_from_the_better_solution() {
-        let ipopt = run("ipopt", "solved", 2.0, 0.0, vec![0.0; 4]);
-        let sqp = run("sqp", "solved", 1.5, 0.0, vec![0.1; 4]);
-        let nlopt = run("nlopt", "time_limit", 9.0, 0.5, vec![0.3; 4]);
-        let runs = [ipopt.clone(), sqp.clone(), nlopt.clone()];
-        let tol = Tolerances::default();
-        let mut cs = compare_all(&runs, &tol);
-        // ipopt (the reference) is worse than sqp and better than nlopt,
-        // which failed: each pair has its worse backend solved again.
-        assert_eq!(
-            cross_check_plan(&cs),
-            [
-                (0, 0, "ipopt".to_string(), "sqp".to_string()),
-                (0, 1, "nlopt".to_string(), "ipopt".to_string())
-            ]
-        );
-        let mut asked = Vec::new();
-        cross_check(&mut cs, &runs, &tol, |worse, better| {
-            asked.push((worse.backend.clone(), better.backend.clone()));
-            // ipopt from sqp's point stays there; nlopt from ipopt's leaves it.
-            Ok(if worse.backend == "ipopt" {
-                run("ipopt", "solved", 1.5 * (1.0 + 1e-9), 0.0, vec![0.1; 4])
-            } else {
-                run("nlopt", "solved", 2.5, 0.0, vec![0.2; 4])
-            })
-        });
-        assert_eq!(asked.len(), 2);
-        let x = cs[0].pairs[0].cross_check.as_ref().unwrap();
-        assert_eq!(
-            (&x.backend[..], &x.from[..], &x.verdict[..]),
-            ("ipopt", "sqp", "agree")
-        );
-        assert!(
-            x.reading.contains("different local optima"),
-            "{}",
-            x.reading
-        );
-        let y = cs[0].pairs[1].cross_check.as_ref().unwrap();
-        assert_eq!((&y.from[..], &y.verdict[..]), ("ipopt", "disagree"));
-        assert!(y.reading.contains("stops 2.5e-1 apart"), "{}", y.reading);
-        assert!((y.objective_rel_diff - 0.25).abs() < 1e-12);
-        let text = text_report(&cs, &tol);
-        assert!(
-            text.contains("cross-check: ipopt from sqp's solution: solved")
-                && text.contains("cross-checks: in 1 of 2 the worse backend"),
-            "{text}"
-        );
-        assert!(markdown_report(&cs, &tol).contains("cross-check: nlopt from ipopt's solution"));
-    }
-
-    #[test]
-    fn a_failed_backend_is_solved_again_even_where_it_stopped_lower() {
-        // nlopt ended with an error 1e-9 below ipopt's objective, within the
-        // feasibility it is judged by: the better solution, but not a converged one.
-        let a = run("ipopt", "solved", 2.0, 0.0, vec![0.0; 4]);
-        let b = run("nlopt", "numerical_error", 2.0 - 2e-9, 5e-7, vec![0.0; 4]);
-        let cs = compare_all(&[a, b], &Tolerances::default());
-        assert_eq!(cs[0].pairs[0].better.as_deref(), Some("nlopt"));
-        assert_eq!(
-            cross_check_plan(&cs),
-            [(0, 0, "nlopt".to_string(), "ipopt".to_string())]
-        );
-    }
-
-    #[test]
-    fn agreeing_pairs_and_pairs_without_a_converged_solution_are_not_cross_checked() {
-        let a = run("ipopt", "solved", 2.0, 0.0, vec![0.0; 4]);
-        let b = run("sqp", "solved", 2.0, 0.0, vec![0.0; 4]);
-        let tol = Tolerances::default();
-        assert!(cross_check_plan(&compare_all(&[a, b], &tol)).is_empty());
-        let a = run("ipopt", "iteration_limit", 2.0, 0.0, vec![0.0; 4]);
-        let b = run("sqp", "infeasible", 1.0, 1.0, vec![0.0; 4]);
-        assert!(cross_check_plan(&compare_all(&[a, b], &tol)).is_empty());
-    }
-
-    #[test]
-    fn a_cross_check_that_fails_or_follows_a_failure_says_so() {
-        let from = run("ipopt", "solved", 2.0, 0.0, vec![0.0; 4]);
-        let tol = Tolerances::default();
-        let failed = run("nlopt", "time_limit", 2.0, 0.0, vec![0.0; 4]);
-        let x = CrossCheck::new(&from, &failed, "one failed", &tol);
-        assert_eq!(x.verdict, "failed");
-        assert!(x.reading.contains("ended time_limit"), "{}", x.reading);
-        let flat = run("nlopt", "solved", 2.0, 0.0, vec![0.0, 1e-3, 0.0, 0.0]);
-        let x = CrossCheck::new(&from, &flat, "disagree", &tol);
-        assert_eq!(x.verdict, "disagree");
-        assert!(x.reading.contains("the optimum is flat"), "{}", x.reading);
-        let stays = run("nlopt", "solved", 2.0, 0.0, vec![0.0; 4]);
-        let x = CrossCheck::new(&from, &stays, "one failed", &tol);
-        assert_eq!(x.verdict, "agree");
-        assert!(
-            x.reading.contains("failed on the way there"),
-            "{}",
-            x.reading
-        );
-        // A solve that cannot run is a failed cross-check with the reason.
-        let b = run("nlopt", "time_limit", 3.0, 0.5, vec![0.0; 4]);
-        let runs = [from.clone(), b];
-        let mut cs = compare_all(&runs, &tol);
-        cross_check(&mut cs, &runs, &tol, |_, _| Err("no memory".into()));
-        let x = cs[0].pairs[0].cross_check.as_ref().unwrap();
-        assert_eq!((&x.verdict[..], &x.status[..]), ("failed", "not run"));
-        assert!(
-            x.reading.ends_with("from ipopt's solution: no memory"),
-            "{}",
-            x.reading
-        );
-        assert!(text_report(&cs, &tol).contains("cross-check: failed (nlopt could not be solved"));
     }
 
     #[test]

@@ -223,8 +223,10 @@ pub fn solve_case(case: &Case) -> Result<Solved, Error> {
 }
 
 /// Transcribes and solves one case; with `start`, from that solution of the
-/// same case on another grid, moved onto this one ([`tfe::regrid`]) and
-/// clipped into the bounds (grid continuation: one start only).
+/// same case, on another grid (grid continuation) or on this one by another
+/// backend (a cross-check), moved onto this grid ([`tfe::regrid`]) and
+/// clipped into the bounds, with its multipliers where the backend takes
+/// them (one start only).
 pub fn solve_case_from(case: &Case, start: Option<&Solved>) -> Result<Solved, Error> {
     let spec = match case.variant {
         Some(v) => case.model.problem.with_variant(v),

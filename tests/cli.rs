@@ -607,6 +607,8 @@ fn compare_cross_checks_a_disagreement_from_the_better_solution() {
         };
         assert_eq!(x["backend"], worse, "{pair}");
         assert_eq!(x["from"], pair["better"], "{pair}");
+        // Two local optima: each backend converges at the better one.
+        assert_eq!(x["verdict"], "agree", "{pair}");
         assert!(
             text.contains(&format!("cross-check: {worse} from"))
                 && text.contains("cross-checks: in"),

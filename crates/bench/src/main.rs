@@ -105,8 +105,9 @@ struct Args {
     quiet: bool,
     /// Where two backends disagree (or one fails), solve the worse one again
     /// from the better one's solution and report whether it then agrees
-    /// (`cross_check` in the comparison): a backend that accepts the other's
-    /// optimum ended at another local optimum, not in error.
+    /// (`cross_check` in the comparison): a backend that converges there
+    /// had ended at another local optimum, or failed on the way, and is not
+    /// in error. Each such solve runs once (not `--repeat`ed).
     #[arg(long, conflicts_with = "continuation")]
     cross_check: bool,
 }
@@ -268,11 +269,22 @@ fn scaling(runs: &[Run]) -> Vec<Scaling> {
 /// the pair's reference and other backend.
 type CheckKey = (String, Option<String>, String, usize, usize, String, String);
 
+fn check_key(c: &Comparison, p: &optcon::compare::Pair) -> CheckKey {
+    (
+        c.model.clone(),
+        c.variant.clone(),
+        c.criterion.clone(),
+        c.nt,
+        c.nk,
+        p.reference.clone(),
+        p.other.clone(),
+    )
+}
+
 /// The cross-checks of one model's grid (`--cross-check`): each pair of
 /// `block`'s solves that disagrees, or where one failed, has its worse
 /// backend solved again from the better one's solution; the results go
 /// into `checks`.
-#[allow(clippy::too_many_arguments)]
 fn cross_check_block(
     block: &[(
         Option<&mechanics::file::Variant>,
@@ -334,19 +346,10 @@ fn cross_check_block(
         );
         Ok(again.run)
     });
-    for c in cs {
-        for p in c.pairs {
-            if let Some(x) = p.cross_check {
-                let key = (
-                    c.model.clone(),
-                    c.variant.clone(),
-                    c.criterion.clone(),
-                    c.nt,
-                    c.nk,
-                    p.reference,
-                    p.other,
-                );
-                checks.insert(key, x);
+    for c in &cs {
+        for p in &c.pairs {
+            if let Some(x) = &p.cross_check {
+                checks.insert(check_key(c, p), x.clone());
             }
         }
     }
@@ -811,19 +814,13 @@ fn run(args: Args) -> Result<()> {
     if usable.len() > 1 {
         out.comparison = compare_all(&out.runs, &tol);
         for c in &mut out.comparison {
-            for p in &mut c.pairs {
-                let key = (
-                    c.model.clone(),
-                    c.variant.clone(),
-                    c.criterion.clone(),
-                    c.nt,
-                    c.nk,
-                    p.reference.clone(),
-                    p.other.clone(),
-                );
-                p.cross_check = checks.remove(&key);
+            for k in 0..c.pairs.len() {
+                let key = check_key(c, &c.pairs[k]);
+                c.pairs[k].cross_check = checks.remove(&key);
             }
         }
+        // Every grid's cross-checks belong to a pair of the whole run's comparison.
+        debug_assert!(checks.is_empty(), "{checks:?}");
         println!("\n{}", text_report(&out.comparison, &tol));
     }
     if let Some(path) = &args.report {
