@@ -80,7 +80,7 @@ pub struct BackendResult {
 impl BackendResult {
     /// Whether it converged (as [`Run::succeeded`]).
     pub fn succeeded(&self) -> bool {
-        matches!(self.status.as_str(), "solved" | "acceptable")
+        crate::run::converged(&self.status)
     }
 }
 
@@ -254,18 +254,21 @@ pub fn compare(runs: &[&Run], tol: &Tolerances) -> Option<Comparison> {
     })
 }
 
+/// A run's case: model, variant, criterion, N_t, N_k.
+fn case_of(r: &Run) -> (String, Option<String>, String, usize, usize) {
+    (
+        r.model.clone(),
+        r.variant.clone(),
+        r.criterion.clone(),
+        r.nt,
+        r.nk,
+    )
+}
+
 /// Groups runs by case (model, variant, criterion, N_t, N_k), keeping the
 /// order in which cases first appear, and compares each group.
 pub fn compare_all(runs: &[Run], tol: &Tolerances) -> Vec<Comparison> {
-    let key = |r: &Run| {
-        (
-            r.model.clone(),
-            r.variant.clone(),
-            r.criterion.clone(),
-            r.nt,
-            r.nk,
-        )
-    };
+    let key = case_of;
     let mut keys = Vec::new();
     for r in runs {
         if !keys.contains(&key(r)) {

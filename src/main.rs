@@ -797,29 +797,29 @@ fn compare(
     }
     let mut comparisons = compare_all(&runs, &tol);
     if cross_check {
-        let find = |r: &optcon::Run| {
-            kept.iter()
-                .find(|k| k.2.run.backend == r.backend && k.2.run.criterion == r.criterion)
-        };
-        optcon::compare::cross_check(&mut comparisons, &runs, &tol, |worse, better| {
-            let (Some((criterion, _, from)), Some((_, backend, _))) = (find(better), find(worse))
-            else {
-                return Err("its solves are not at hand".into());
-            };
-            let case = Case {
-                model: &file,
-                variant: None,
-                criterion: *criterion,
-                backend: *backend,
-                grid,
-                starts: 1,
-                options: options.clone(),
-                progress,
-                force,
-            };
-            let again = optcon::solve_case_from(&case, Some(from)).map_err(|e| e.to_string())?;
-            Ok(again.run)
-        });
+        optcon::compare::cross_check(
+            &mut comparisons,
+            &kept,
+            |k| &k.2.run,
+            &tol,
+            |worse, better| {
+                let ((_, backend, _), (criterion, _, from)) = (worse, better);
+                let case = Case {
+                    model: &file,
+                    variant: None,
+                    criterion: *criterion,
+                    backend: *backend,
+                    grid,
+                    starts: 1,
+                    options: options.clone(),
+                    progress,
+                    force,
+                };
+                let again =
+                    optcon::solve_case_from(&case, Some(from)).map_err(|e| e.to_string())?;
+                Ok(again.run)
+            },
+        );
     }
     println!("\n{}", text_report(&comparisons, &tol));
     if let Some(p) = &report {

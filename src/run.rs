@@ -496,8 +496,13 @@ pub fn solve_case_from(case: &Case, start: Option<&Solved>) -> Result<Solved, Er
 impl Run {
     /// Whether the status is a success.
     pub fn succeeded(&self) -> bool {
-        matches!(self.status.as_str(), "solved" | "acceptable")
+        converged(&self.status)
     }
+}
+
+/// Whether a shared status is a success (`solved` or `acceptable`).
+pub fn converged(status: &str) -> bool {
+    matches!(status, "solved" | "acceptable")
 }
 
 /// Iterations a start with multipliers gets before the solve falls back to

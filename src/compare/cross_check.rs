@@ -1,7 +1,7 @@
 //! Cross-checks of disagreements: the worse backend of a pair solved
 //! again from the better solution, and what that says.
 
-use super::{differences, Comparison, Tolerances};
+use super::{case_of, differences, Comparison, Tolerances};
 use crate::run::Run;
 use serde::Serialize;
 
@@ -52,7 +52,7 @@ impl CrossCheck {
         CrossCheck {
             backend: backend.to_string(),
             from: from.to_string(),
-            status: NOT_RUN.into(),
+            status: "not run".into(),
             iterations: 0,
             wall_s: 0.0,
             objective: None,
@@ -63,11 +63,6 @@ impl CrossCheck {
             verdict: "failed".into(),
             reading: format!("{backend} could not be solved from {from}'s solution: {why}"),
         }
-    }
-
-    /// Whether the solve ran (it may still have failed).
-    pub fn ran(&self) -> bool {
-        self.status != NOT_RUN
     }
 
     /// `again` (the worse backend, started from `from`'s solution) against
@@ -128,9 +123,6 @@ impl CrossCheck {
     }
 }
 
-/// The status of a cross-check that could not run.
-const NOT_RUN: &str = "not run";
-
 /// The pairs a cross-check examines, and from which solution: where they
 /// disagree, the worse backend from the better solution; where one failed,
 /// the failed backend from the converged one's (even where the failed one
@@ -163,31 +155,36 @@ pub fn cross_check_plan(cs: &[Comparison]) -> Vec<(usize, usize, String, String)
     plan
 }
 
-/// Runs the cross-checks of [`cross_check_plan`] on `cs`, whose runs are
-/// `runs`: `solve(worse, better)` solves the case of run `worse` again with
-/// its backend from run `better`'s solution, or says why it could not.
-pub fn cross_check(
+/// Runs the cross-checks of [`cross_check_plan`] on `cs`, whose solves are
+/// `solves` (each with its run, `run_of`): `solve(worse, better)` solves
+/// the case of `worse` again with its backend from `better`'s solution, or
+/// says why it could not.
+pub fn cross_check<S>(
     cs: &mut [Comparison],
-    runs: &[Run],
+    solves: &[S],
+    run_of: impl Fn(&S) -> &Run,
     tol: &Tolerances,
-    mut solve: impl FnMut(&Run, &Run) -> Result<Run, String>,
+    mut solve: impl FnMut(&S, &S) -> Result<Run, String>,
 ) {
     for (k, j, worse, better) in cross_check_plan(cs) {
         let c = &cs[k];
+        let case = (
+            c.model.clone(),
+            c.variant.clone(),
+            c.criterion.clone(),
+            c.nt,
+            c.nk,
+        );
         let find = |backend: &str| {
-            runs.iter().find(|r| {
-                r.backend == backend
-                    && r.model == c.model
-                    && r.variant == c.variant
-                    && r.criterion == c.criterion
-                    && r.nt == c.nt
-                    && r.nk == c.nk
+            solves.iter().find(|s| {
+                let r = run_of(s);
+                r.backend == backend && case_of(r) == case
             })
         };
         let first = cs[k].pairs[j].verdict.clone();
         let check = match (find(&worse), find(&better)) {
             (Some(w), Some(b)) => match solve(w, b) {
-                Ok(again) => CrossCheck::new(b, &again, &first, tol),
+                Ok(again) => CrossCheck::new(run_of(b), &again, &first, tol),
                 Err(why) => CrossCheck::not_run(&better, &worse, &why),
             },
             _ => CrossCheck::not_run(&better, &worse, "its runs are not among those given"),
@@ -199,7 +196,7 @@ pub fn cross_check(
 /// A pair's cross-check in a few words, for the reports' tables.
 pub fn cross_check_words(x: &CrossCheck) -> String {
     match x.objective {
-        Some(f) if x.ran() => format!(
+        Some(f) => format!(
             "cross-check: {} from {}'s solution {} {f:.6e} in {} it, {}: {}",
             x.backend, x.from, x.status, x.iterations, x.verdict, x.reading
         ),
@@ -231,15 +228,21 @@ mod tests {
             ]
         );
         let mut asked = Vec::new();
-        cross_check(&mut cs, &runs, &tol, |worse, better| {
-            asked.push((worse.backend.clone(), better.backend.clone()));
-            // ipopt from sqp's point stays there; nlopt from ipopt's leaves it.
-            Ok(if worse.backend == "ipopt" {
-                run("ipopt", "solved", 1.5 * (1.0 + 1e-9), 0.0, vec![0.1; 4])
-            } else {
-                run("nlopt", "solved", 2.5, 0.0, vec![0.2; 4])
-            })
-        });
+        cross_check(
+            &mut cs,
+            &runs,
+            |r| r,
+            &tol,
+            |worse, better| {
+                asked.push((worse.backend.clone(), better.backend.clone()));
+                // ipopt from sqp's point stays there; nlopt from ipopt's leaves it.
+                Ok(if worse.backend == "ipopt" {
+                    run("ipopt", "solved", 1.5 * (1.0 + 1e-9), 0.0, vec![0.1; 4])
+                } else {
+                    run("nlopt", "solved", 2.5, 0.0, vec![0.2; 4])
+                })
+            },
+        );
         assert_eq!(asked.len(), 2);
         let x = cs[0].pairs[0].cross_check.as_ref().unwrap();
         assert_eq!(
@@ -324,7 +327,7 @@ mod tests {
         let b = run("nlopt", "time_limit", 3.0, 0.5, vec![0.0; 4]);
         let runs = [from.clone(), b];
         let mut cs = compare_all(&runs, &tol);
-        cross_check(&mut cs, &runs, &tol, |_, _| Err("no memory".into()));
+        cross_check(&mut cs, &runs, |r| r, &tol, |_, _| Err("no memory".into()));
         let x = cs[0].pairs[0].cross_check.as_ref().unwrap();
         assert_eq!((&x.verdict[..], &x.status[..]), ("failed", "not run"));
         assert!(

@@ -301,51 +301,45 @@ fn cross_check_block(
 ) {
     let runs: Vec<Run> = block.iter().map(|b| b.3.run.clone()).collect();
     let mut cs = compare_all(&runs, tol);
-    let same = |a: &Run, b: &Run| {
-        (&a.model, &a.variant, &a.criterion, a.nt, a.nk)
-            == (&b.model, &b.variant, &b.criterion, b.nt, b.nk)
-    };
-    optcon::compare::cross_check(&mut cs, &runs, tol, |worse, better| {
-        let entry = |r: &Run| {
-            block
-                .iter()
-                .find(|b| same(&b.3.run, r) && b.3.run.backend == r.backend)
-        };
-        let (Some((variant, criterion, _, from)), Some((_, _, backend, _))) =
-            (entry(better), entry(worse))
-        else {
-            return Err("its solves are not at hand".into());
-        };
-        let case = Case {
-            model,
-            variant: *variant,
-            criterion: *criterion,
-            backend: *backend,
-            grid,
-            starts: 1,
-            options: options.clone(),
-            progress: optcon::progress::Progress::Quiet,
-            force: args.force,
-        };
-        let again = solve_case_from(&case, Some(from)).map_err(|e| {
+    optcon::compare::cross_check(
+        &mut cs,
+        block,
+        |b| &b.3.run,
+        tol,
+        |worse, better| {
+            let ((_, _, backend, _), (variant, criterion, _, from)) = (worse, better);
+            let (worse, better) = (&worse.3.run, &from.run);
+            let case = Case {
+                model,
+                variant: *variant,
+                criterion: *criterion,
+                backend: *backend,
+                grid,
+                starts: 1,
+                options: options.clone(),
+                progress: optcon::progress::Progress::Quiet,
+                force: args.force,
+            };
+            let again = solve_case_from(&case, Some(from)).map_err(|e| {
+                println!(
+                    "    cross-check: {} {} {} from {}'s solution could not run: {e}",
+                    worse.model, worse.criterion, worse.backend, better.backend
+                );
+                e.to_string()
+            })?;
             println!(
-                "    cross-check: {} {} {} from {}'s solution could not run: {e}",
-                worse.model, worse.criterion, worse.backend, better.backend
+                "    cross-check: {} {} {} from {}'s solution: {} {:.8e} in {} iterations",
+                worse.model,
+                worse.criterion,
+                worse.backend,
+                better.backend,
+                again.run.status,
+                again.run.objective,
+                again.run.iterations
             );
-            e.to_string()
-        })?;
-        println!(
-            "    cross-check: {} {} {} from {}'s solution: {} {:.8e} in {} iterations",
-            worse.model,
-            worse.criterion,
-            worse.backend,
-            better.backend,
-            again.run.status,
-            again.run.objective,
-            again.run.iterations
-        );
-        Ok(again.run)
-    });
+            Ok(again.run)
+        },
+    );
     for c in &cs {
         for p in &c.pairs {
             if let Some(x) = &p.cross_check {
