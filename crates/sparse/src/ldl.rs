@@ -11,16 +11,16 @@ const TINY: f64 = 1e-13;
 
 /// The AMD ordering of `pattern` (`perm[k]` is the original index of pivot `k`).
 pub(crate) fn amd_order(pattern: &Pattern) -> Vec<usize> {
-    let n = pattern.n();
+    amd_of(pattern.n(), pattern.col_start(), pattern.rows())
+}
+
+/// AMD's order of the `n × n` pattern in compressed columns (either or
+/// both triangles).
+pub(crate) fn amd_of(n: usize, col_start: &[usize], rows: &[usize]) -> Vec<usize> {
     if n == 0 {
         return Vec::new();
     }
-    match amd::order(
-        n,
-        pattern.col_start(),
-        pattern.rows(),
-        &amd::Control::default(),
-    ) {
+    match amd::order(n, col_start, rows, &amd::Control::default()) {
         Ok((perm, _, _)) => perm,
         // The pattern is valid by construction; fall back to the natural order.
         Err(_) => (0..n).collect(),

@@ -9,7 +9,8 @@
 //! P K Pᵀ = L D Lᵀ      (L unit lower triangular, D diagonal)
 //! ```
 //!
-//! with a fill-reducing ordering `P` (AMD) chosen once per pattern, the
+//! with a fill-reducing ordering `P` (AMD; for large time grids, one level
+//! of nested dissection, see [`MultifrontalLdl`]) chosen once per pattern, the
 //! symbolic analysis (elimination tree, column counts) once per pattern and
 //! the numeric factorisation per call. Without pivoting, the factorisation
 //! exists for quasi-definite matrices `[H  Aᵀ; A  −D]` (`H` positive
@@ -45,6 +46,7 @@
 // Sparse kernels index several arrays by one position; iterators would hide that.
 #![allow(clippy::needless_range_loop)]
 
+mod dissection;
 mod ldl;
 mod multifrontal;
 mod pattern;
@@ -95,6 +97,19 @@ pub trait Factor: Send {
     fn solve(&self, rhs: &mut [f64]);
     /// Non-zeros of `L` (below the diagonal).
     fn factor_nonzeros(&self) -> usize;
+    /// The most threads a factorisation may use (at least 1). Only
+    /// [`MultifrontalLdl`] uses a second one; the results do not depend
+    /// on it.
+    fn set_threads(&mut self, _threads: usize) {}
+}
+
+/// The threads a [`MultifrontalLdl`] uses unless told otherwise: 2 where
+/// the machine has more than one core, else 1.
+pub fn default_threads() -> usize {
+    match std::thread::available_parallelism() {
+        Ok(cores) if cores.get() > 1 => 2,
+        _ => 1,
+    }
 }
 
 /// Which implementation of [`Factor`].

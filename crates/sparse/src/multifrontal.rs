@@ -4,8 +4,12 @@
 //! The symbolic phase (once per pattern) orders the matrix by AMD, relabels
 //! it by a postorder of its elimination tree, groups chains of columns
 //! into relaxed supernodes and merges small supernodes into their parents
-//! (renumbering their columns together). The numeric phase visits the supernodes children
-//! first. Each one's dense *front* holds its own columns, the pivots its
+//! (renumbering their columns together). A matrix of at least
+//! [`SPLIT_MIN`] rows is also ordered by one level of nested dissection
+//! ([`crate::dissection`]); where that order has two subtrees of similar
+//! work at no more than [`DISSECTED_WORK`] times AMD's, it is kept and
+//! the two are factorised side by side in two threads ([`Split`]). The
+//! numeric phase visits the supernodes children first. Each one's dense *front* holds its own columns, the pivots its
 //! children could not take (delayed), and the rows below them; it gathers
 //! the matrix's entries and its children's Schur complements, then
 //! eliminates the fully summed columns with pivots chosen by the threshold
@@ -28,6 +32,7 @@
 //! bounded by `1/u` everywhere but there. The inertia is counted from the
 //! blocks of `D` (Sylvester's law).
 
+use crate::dissection::dissect;
 use crate::ldl::{amd_order, symbolic};
 use crate::pattern::{Pattern, Permuted};
 use crate::{Factor, FactorError, Inertia};
@@ -319,6 +324,140 @@ struct Contribution {
     offset: usize,
 }
 
+/// The work arrays of the numeric phase, one set per thread.
+#[derive(Debug, Clone, Default)]
+struct Work {
+    /// Every front's columns of `L`, front after front (see
+    /// [`MultifrontalLdl`]'s `work`).
+    l: Vec<f64>,
+    /// The contribution blocks waiting for their parents, children on top:
+    /// the supernodes are visited in postorder, so a front's children are
+    /// the blocks last pushed, and its own replaces them.
+    stack: Vec<f64>,
+    /// A row's position in the front being assembled (`NONE` elsewhere).
+    map: Vec<usize>,
+    /// A child's rows' positions in its parent's front.
+    local: Vec<usize>,
+    front: Vec<f64>,
+    rows: Vec<usize>,
+}
+
+impl Work {
+    fn new(n: usize) -> Work {
+        Work {
+            map: vec![NONE; n],
+            ..Work::default()
+        }
+    }
+}
+
+/// Two sets of whole subtrees of the assembly tree, the supernodes
+/// `a..m` and `m..b` (contiguous in postorder), below their common parent
+/// `b`: neither holds a row the other eliminates, so they are factorised
+/// independently, the second into its own [`Work`] (in a second thread
+/// where allowed), and its columns of `L` and its roots' contribution
+/// blocks then appended to the first's. The solves stay in one thread:
+/// split in two as well (the second part on a copy of `x`, its changes
+/// to the rows it hands up added back), the consistent gait at N_t = 2048
+/// took 68.6 s against 64.4 s with the factorisation split alone, on 2
+/// cores (`bench --backend sqp --grid 2048`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Split {
+    a: usize,
+    m: usize,
+    b: usize,
+}
+
+/// The least share of the estimated work each of a [`Split`]'s two parts
+/// must hold.
+const SPLIT_SHARE: f64 = 0.25;
+
+/// The least order of a matrix that is dissected ([`crate::dissection`])
+/// and split. Smaller ones keep AMD's order, as every thesis case's KKT
+/// matrices do (none has 2 000 rows; the consistent gait's at N_t = 256
+/// have 5 710): their iterates do not change.
+const SPLIT_MIN: usize = 4096;
+
+/// The largest estimated work of a dissected order, relative to AMD's,
+/// that is split; more keeps AMD's order. (The consistent gait at N_t =
+/// 512 with the model file's 17 control stations, whose controls couple
+/// 30 intervals each, had a separator of 292 rows and a root front with
+/// 64 % of the work.)
+const DISSECTED_WORK: f64 = 1.1;
+
+/// Supernode `s`'s estimated work: its columns times its front's order squared.
+fn front_work(sn: &Supernodes, s: usize) -> f64 {
+    let cols = (sn.start[s + 1] - sn.start[s]) as f64;
+    let front = cols + (sn.row_start[s + 1] - sn.row_start[s]) as f64;
+    cols * front * front
+}
+
+/// The estimated work of a factorisation with supernodes `sn`.
+fn work(sn: &Supernodes) -> f64 {
+    (0..sn.len()).map(|s| front_work(sn, s)).sum()
+}
+
+/// The split of `sn`'s tree below the first node, from the heaviest root
+/// down, whose heaviest child holds less than 70 % of its subtree's work
+/// (`ncols · front²` per supernode): its children in two contiguous
+/// groups as equal as they can be; `None` where the smaller holds less
+/// than [`SPLIT_SHARE`] of all the work (AMD's chains).
+fn find_split(sn: &Supernodes) -> Option<Split> {
+    let ns = sn.len();
+    let kids = |s: usize| &sn.children[sn.child_start[s]..sn.child_start[s + 1]];
+    let mut work: Vec<f64> = (0..ns).map(|s| front_work(sn, s)).collect();
+    let mut first: Vec<usize> = (0..ns).collect();
+    for s in 0..ns {
+        for &c in kids(s) {
+            if c >= s {
+                return None;
+            }
+            work[s] += work[c];
+            first[s] = first[s].min(first[c]);
+        }
+    }
+    let total: f64 = (0..ns).filter(|&s| sn.root[s]).map(|s| work[s]).sum();
+    let mut p = (0..ns)
+        .filter(|&s| sn.root[s])
+        .max_by(|&x, &y| work[x].total_cmp(&work[y]))?;
+    loop {
+        let heaviest = kids(p)
+            .iter()
+            .copied()
+            .max_by(|&x, &y| work[x].total_cmp(&work[y]))?;
+        if work[heaviest] < 0.7 * work[p] {
+            break;
+        }
+        p = heaviest;
+    }
+    let children = kids(p);
+    // Each child's subtree is `first[c]..=c`, one after the other, and
+    // the parent follows the last (a postorder).
+    let contiguous = children.windows(2).all(|w| first[w[1]] == w[0] + 1)
+        && children.last().is_some_and(|&c| c + 1 == p);
+    if !contiguous || children.len() < 2 {
+        return None;
+    }
+    let sum: f64 = children.iter().map(|&c| work[c]).sum();
+    let (mut before, mut best) = (0.0, None::<(usize, f64)>);
+    for k in 1..children.len() {
+        before += work[children[k - 1]];
+        let larger = before.max(sum - before);
+        if best.is_none_or(|(_, l)| larger < l) {
+            best = Some((k, larger));
+        }
+    }
+    let (k, larger) = best?;
+    if sum - larger < SPLIT_SHARE * total {
+        return None;
+    }
+    Some(Split {
+        a: first[children[0]],
+        m: first[children[k]],
+        b: p,
+    })
+}
+
 /// A pivot choice at one step of a front's partial factorisation.
 enum Pivot {
     One(usize),
@@ -346,17 +485,16 @@ pub struct MultifrontalLdl {
     /// α_cc at N_t = 2048 3.66 and 3.29 s, now 2.24 and 1.53 s, with the
     /// same iterates to the bit (`bench --backend sqp`, old and new builds
     /// alternated).
-    l: Vec<f64>,
+    /// (That stream is `work.l`, [`Work::l`].)
     contributions: Vec<Contribution>,
-    /// The contribution blocks waiting for their parents, children on top:
-    /// the supernodes are visited in postorder, so a front's children are
-    /// the blocks last pushed, and its own replaces them.
-    stack: Vec<f64>,
-    // Work arrays of the numeric phase.
-    map: Vec<usize>,
-    /// A child's rows' positions in its parent's front.
-    local: Vec<usize>,
-    front: Vec<f64>,
+    /// The numeric phase's arrays, and a second set for the second of
+    /// the [`Split`]'s subtrees.
+    work: Work,
+    side: Work,
+    /// Two subtrees factorised side by side, if the order has them.
+    split: Option<Split>,
+    /// Threads for the split's subtrees (1 or 2; the results do not depend on it).
+    threads: usize,
     x: std::cell::RefCell<Vec<f64>>,
     /// One front's entries of `x`, gathered for its dense columns.
     gathered: std::cell::RefCell<Vec<f64>>,
@@ -390,22 +528,31 @@ impl MultifrontalLdl {
 
     fn analysed(pattern: &Pattern, merge: bool) -> MultifrontalLdl {
         let n = pattern.n();
-        let (perm, lower_start, lower_rows, lower_source, sn) = analyse(pattern, merge);
+        let by_amd = analyse(pattern, merge, amd_order(pattern));
+        let dissected = match n >= SPLIT_MIN {
+            true => dissect(pattern).map(|order| analyse(pattern, merge, order)),
+            false => None,
+        };
+        let ((perm, lower_start, lower_rows, lower_source, sn), split) = match dissected
+            .and_then(|d| find_split(&d.4).map(|split| (d, split)))
+        {
+            Some((d, split)) if work(&d.4) <= DISSECTED_WORK * work(&by_amd.4) => (d, Some(split)),
+            _ => (by_amd, None),
+        };
         let ns = sn.len();
+        let threads = crate::default_threads();
         MultifrontalLdl {
             perm,
             lower_start,
             lower_rows,
             lower_source,
             fronts: vec![FrontFactor::default(); ns],
-            l: Vec::new(),
             contributions: vec![Contribution::default(); ns],
-            stack: Vec::new(),
             sn,
-            map: vec![NONE; n],
-            local: Vec::new(),
-
-            front: Vec::new(),
+            work: Work::new(n),
+            side: Work::new(if split.is_some() { n } else { 0 }),
+            split,
+            threads,
             x: std::cell::RefCell::new(vec![0.0; n]),
             gathered: std::cell::RefCell::new(Vec::new()),
             scale: vec![1.0; n],
@@ -415,72 +562,102 @@ impl MultifrontalLdl {
         }
     }
 
+    /// Whether the factorisation runs in two subtrees side by side (a
+    /// matrix of at least 4 096 rows whose dissected order
+    /// splits), and in how many threads (the results are the same).
+    pub fn split(&self) -> Option<usize> {
+        self.split.map(|_| self.threads)
+    }
+
+    /// Runs the split's two subtrees in `threads` threads (1 or 2; the
+    /// default is 2 where the machine has more than one core).
+    pub fn set_threads(&mut self, threads: usize) {
+        self.threads = threads.clamp(1, 2);
+    }
+
     /// Pivots delayed at the last factorisation, summed over the fronts
     /// (a pivot delayed twice counts twice).
     pub fn delayed(&self) -> usize {
         self.contributions.iter().map(|c| c.delayed).sum()
     }
+}
 
-    /// Assembles supernode `s`'s front into `self.front` and its rows into
-    /// `rows`; returns the number of fully summed rows.
-    fn assemble(&mut self, s: usize, rows: &mut Vec<usize>) -> usize {
-        let sn = &self.sn;
-        rows.clear();
-        for &c in &sn.children[sn.child_start[s]..sn.child_start[s + 1]] {
-            let cb = &self.contributions[c];
-            rows.extend_from_slice(&cb.rows[..cb.delayed]);
-        }
-        rows.extend(sn.start[s]..sn.start[s + 1]);
-        let fully_summed = rows.len();
-        rows.extend_from_slice(&sn.rows[sn.row_start[s]..sn.row_start[s + 1]]);
-        let f = rows.len();
-        for (local, &g) in rows.iter().enumerate() {
-            self.map[g] = local;
-        }
-        self.front.clear();
-        self.front.resize(f * f, 0.0);
-        // The front's rows are its children's delayed rows, its own
-        // columns and the rows below them in ascending order, so every
-        // entry of a column's lower triangle, and of a child's contribution
-        // block, lands in the front's lower triangle, and each column's
-        // entries are added into one column of the front.
-        let front = &mut self.front;
-        for j in sn.start[s]..sn.start[s + 1] {
-            let lj = self.map[j];
-            let column = &mut front[lj * f..(lj + 1) * f];
-            let (from, to) = (self.lower_start[j], self.lower_start[j + 1]);
-            for (&i, &v) in self.lower_rows[from..to]
-                .iter()
-                .zip(&self.lower_values[from..to])
-            {
-                let li = self.map[i];
-                debug_assert!(li != NONE && li >= lj);
-                column[li] += v;
-            }
-        }
-        let local = &mut self.local;
-        for &c in &sn.children[sn.child_start[s]..sn.child_start[s + 1]] {
-            let cb = &mut self.contributions[c];
-            let m = cb.rows.len();
-            local.clear();
-            local.extend(cb.rows.iter().map(|&g| self.map[g]));
-            debug_assert!(local.iter().all(|&l| l != NONE));
-            debug_assert!(local.windows(2).all(|w| w[0] < w[1]));
-            for b in 0..m {
-                let lb = local[b];
-                let from = cb.offset + b * m;
-                let column = &mut front[lb * f..(lb + 1) * f];
-                for (&la, &v) in local[b..].iter().zip(&self.stack[from + b..from + m]) {
-                    column[la] += v;
-                }
-            }
-            cb.rows.clear();
-        }
-        if let Some(&first) = sn.children[sn.child_start[s]..sn.child_start[s + 1]].first() {
-            self.stack.truncate(self.contributions[first].offset);
-        }
-        fully_summed
+/// What the numeric phase reads of a [`MultifrontalLdl`]: the supernodes
+/// and the scaled matrix.
+struct Matrix<'a> {
+    sn: &'a Supernodes,
+    lower_start: &'a [usize],
+    lower_rows: &'a [usize],
+    lower_values: &'a [f64],
+}
+
+/// Assembles supernode `s`'s front into `w.front` and its rows into
+/// `w.rows`; `contributions` starts at supernode `base`. Returns the
+/// number of fully summed rows.
+fn assemble(
+    mx: &Matrix,
+    s: usize,
+    contributions: &mut [Contribution],
+    base: usize,
+    w: &mut Work,
+) -> usize {
+    let sn = mx.sn;
+    let rows = &mut w.rows;
+    rows.clear();
+    for &c in &sn.children[sn.child_start[s]..sn.child_start[s + 1]] {
+        let cb = &contributions[c - base];
+        rows.extend_from_slice(&cb.rows[..cb.delayed]);
     }
+    rows.extend(sn.start[s]..sn.start[s + 1]);
+    let fully_summed = rows.len();
+    rows.extend_from_slice(&sn.rows[sn.row_start[s]..sn.row_start[s + 1]]);
+    let f = rows.len();
+    for (local, &g) in rows.iter().enumerate() {
+        w.map[g] = local;
+    }
+    w.front.clear();
+    w.front.resize(f * f, 0.0);
+    // The front's rows are its children's delayed rows, its own
+    // columns and the rows below them in ascending order, so every
+    // entry of a column's lower triangle, and of a child's contribution
+    // block, lands in the front's lower triangle, and each column's
+    // entries are added into one column of the front.
+    let front = &mut w.front;
+    for j in sn.start[s]..sn.start[s + 1] {
+        let lj = w.map[j];
+        let column = &mut front[lj * f..(lj + 1) * f];
+        let (from, to) = (mx.lower_start[j], mx.lower_start[j + 1]);
+        for (&i, &v) in mx.lower_rows[from..to]
+            .iter()
+            .zip(&mx.lower_values[from..to])
+        {
+            let li = w.map[i];
+            debug_assert!(li != NONE && li >= lj);
+            column[li] += v;
+        }
+    }
+    let local = &mut w.local;
+    for &c in &sn.children[sn.child_start[s]..sn.child_start[s + 1]] {
+        let cb = &mut contributions[c - base];
+        let m = cb.rows.len();
+        local.clear();
+        local.extend(cb.rows.iter().map(|&g| w.map[g]));
+        debug_assert!(local.iter().all(|&l| l != NONE));
+        debug_assert!(local.windows(2).all(|w| w[0] < w[1]));
+        for b in 0..m {
+            let lb = local[b];
+            let from = cb.offset + b * m;
+            let column = &mut front[lb * f..(lb + 1) * f];
+            for (&la, &v) in local[b..].iter().zip(&w.stack[from + b..from + m]) {
+                column[la] += v;
+            }
+        }
+        cb.rows.clear();
+    }
+    if let Some(&first) = sn.children[sn.child_start[s]..sn.child_start[s + 1]].first() {
+        w.stack.truncate(contributions[first - base].offset);
+    }
+    fully_summed
 }
 
 /// The symbolic analysis: AMD, a postorder of the elimination tree, the
@@ -498,8 +675,8 @@ impl MultifrontalLdl {
 fn analyse(
     pattern: &Pattern,
     merge: bool,
+    amd: Vec<usize>,
 ) -> (Vec<usize>, Vec<usize>, Vec<usize>, Vec<usize>, Supernodes) {
-    let amd = amd_order(pattern);
     let (parent, _) = symbolic(&pattern.permuted(amd.clone()));
     let post = postorder(&parent);
     let perm: Vec<usize> = post.iter().map(|&k| amd[k]).collect();
@@ -781,113 +958,195 @@ impl MultifrontalLdl {
         if self.failed {
             // A failed factorisation left its front's rows mapped, blocks on
             // the stack and fronts half written: start clean.
-            self.map.fill(NONE);
-            self.stack.clear();
+            for w in [&mut self.work, &mut self.side] {
+                w.map.fill(NONE);
+                w.stack.clear();
+            }
             for fr in &mut self.fronts {
                 fr.nelim = 0;
                 fr.rows.clear();
             }
             self.failed = false;
         }
+        let result = self.factor_parts();
+        self.failed = result.is_err();
+        result
+    }
+
+    fn factor_parts(&mut self) -> Result<Inertia, FactorError> {
+        let mx = Matrix {
+            sn: &self.sn,
+            lower_start: &self.lower_start,
+            lower_rows: &self.lower_rows,
+            lower_values: &self.lower_values,
+        };
+        let ns = mx.sn.len();
         let mut inertia = Inertia::default();
-        self.l.clear();
-        let u = THRESHOLD;
-        let mut rows = Vec::new();
-        for s in 0..self.sn.len() {
-            let nfs = self.assemble(s, &mut rows);
-            let f = rows.len();
-            let root = self.sn.root[s];
-            let a = &mut self.front;
-            let mut fr = std::mem::take(&mut self.fronts[s]);
-            fr.d.clear();
-            fr.off.clear();
-            let (mut k, mut hint) = (0, 0);
-            while k < nfs {
-                let pivot = match choose(a, f, k, nfs, u, hint) {
-                    Some(p) => p,
-                    None if root => match fallback(a, f, k, nfs) {
-                        Some(p) => p,
-                        None => {
-                            self.fronts[s] = fr;
-                            self.failed = true;
-                            return Err(FactorError::Singular(rows[k]));
-                        }
-                    },
-                    None => break,
-                };
-                match pivot {
-                    Pivot::One(t) => {
-                        hint = t + 1;
-                        swap(a, f, &mut rows, k, t);
-                        let d = eliminate_one(a, f, k);
-                        if !d.is_finite() {
-                            self.fronts[s] = fr;
-                            self.failed = true;
-                            return Err(FactorError::Singular(rows[k]));
-                        }
-                        count_pivot(&mut inertia, d);
-                        fr.d.push(d);
-                        fr.off.push(0.0);
-                        k += 1;
-                    }
-                    Pivot::Two(t, r) => {
-                        hint = t.max(r) + 1;
-                        swap(a, f, &mut rows, k, t);
-                        let r = if r == k { t } else { r };
-                        swap(a, f, &mut rows, k + 1, r);
-                        let (p, b, c) = eliminate_two(a, f, k);
-                        // The eigenvalues' signs from the determinant, the
-                        // smaller one as det / larger (no cancellation).
-                        let (mean, half) = ((p + c) / 2.0, ((p - c) / 2.0).hypot(b));
-                        let large = if mean >= 0.0 {
-                            mean + half
-                        } else {
-                            mean - half
-                        };
-                        let small = (p * c - b * b) / large;
-                        if !(large.is_finite() && small.is_finite()) {
-                            self.fronts[s] = fr;
-                            self.failed = true;
-                            return Err(FactorError::Singular(rows[k]));
-                        }
-                        count_pivot(&mut inertia, large);
-                        count_pivot(&mut inertia, small);
-                        fr.d.extend([p, c]);
-                        fr.off.extend([b, 0.0]);
-                        k += 2;
-                    }
+        self.work.l.clear();
+        let Some(Split { a, m, b }) = self.split else {
+            let (fronts, cbs) = (&mut self.fronts[..], &mut self.contributions[..]);
+            factor_range(&mx, 0..ns, fronts, cbs, 0, &mut self.work, &mut inertia)?;
+            return Ok(inertia);
+        };
+        factor_range(
+            &mx,
+            0..a,
+            &mut self.fronts,
+            &mut self.contributions,
+            0,
+            &mut self.work,
+            &mut inertia,
+        )?;
+        let (fronts, fronts_side) = self.fronts.split_at_mut(m);
+        let (cbs, cbs_side) = self.contributions.split_at_mut(m);
+        let (work, side) = (&mut self.work, &mut self.side);
+        side.l.clear();
+        side.stack.clear();
+        let mut inertia_side = Inertia::default();
+        let mut second =
+            || factor_range(&mx, m..b, fronts_side, cbs_side, m, side, &mut inertia_side);
+        let (first, second) = if self.threads > 1 {
+            std::thread::scope(|scope| {
+                let handle = scope.spawn(second);
+                let first = factor_range(&mx, a..m, fronts, cbs, 0, work, &mut inertia);
+                match handle.join() {
+                    Ok(second) => (first, second),
+                    Err(panic) => std::panic::resume_unwind(panic),
                 }
+            })
+        } else {
+            let first = factor_range(&mx, a..m, fronts, cbs, 0, work, &mut inertia);
+            (first, second())
+        };
+        first?;
+        second?;
+        inertia.positive += inertia_side.positive;
+        inertia.negative += inertia_side.negative;
+        inertia.zero += inertia_side.zero;
+        // The second part's columns of L and its roots' blocks join the
+        // first's, in the order the solves and the parent read them.
+        let (l_at, stack_at) = (self.work.l.len(), self.work.stack.len());
+        for fr in &mut self.fronts[m..b] {
+            fr.l_at += l_at;
+            fr.l_end += l_at;
+        }
+        for &c in &self.sn.children[self.sn.child_start[b]..self.sn.child_start[b + 1]] {
+            if c >= m {
+                self.contributions[c].offset += stack_at;
             }
-            for &g in rows.iter() {
-                self.map[g] = NONE;
-            }
-            fr.nelim = k;
-            fr.rows.clear();
-            fr.rows.extend_from_slice(&rows);
-            fr.l_at = self.l.len();
-            for j in 0..k {
-                self.l.extend_from_slice(&a[j * f + j + 1..(j + 1) * f]);
-            }
-            fr.l_end = self.l.len();
-            self.fronts[s] = fr;
-            let cb = &mut self.contributions[s];
-            cb.delayed = nfs - k;
-            cb.rows.clear();
-            cb.offset = self.stack.len();
-            if !root {
-                let m = f - k;
-                cb.rows.extend_from_slice(&rows[k..]);
-                let at = cb.offset;
-                self.stack.resize(at + m * m, 0.0);
-                for b in 0..m {
-                    let from = k + (k + b) * f;
-                    self.stack[at + b + b * m..at + (b + 1) * m]
-                        .copy_from_slice(&a[from + b..from + m]);
+        }
+        self.work.l.extend_from_slice(&self.side.l);
+        self.work.stack.extend_from_slice(&self.side.stack);
+        factor_range(
+            &mx,
+            b..ns,
+            &mut self.fronts,
+            &mut self.contributions,
+            0,
+            &mut self.work,
+            &mut inertia,
+        )?;
+        Ok(inertia)
+    }
+}
+
+/// Factorises the supernodes `range` (whole subtrees, or the rest of the
+/// tree above them) into `w`, counting the pivots into `inertia`;
+/// `fronts` and `contributions` start at supernode `base`.
+fn factor_range(
+    mx: &Matrix,
+    range: std::ops::Range<usize>,
+    fronts: &mut [FrontFactor],
+    contributions: &mut [Contribution],
+    base: usize,
+    w: &mut Work,
+    inertia: &mut Inertia,
+) -> Result<(), FactorError> {
+    let u = THRESHOLD;
+    for s in range {
+        let nfs = assemble(mx, s, contributions, base, w);
+        let f = w.rows.len();
+        let root = mx.sn.root[s];
+        let (a, rows) = (&mut w.front, &mut w.rows);
+        let fr = &mut fronts[s - base];
+        fr.d.clear();
+        fr.off.clear();
+        let (mut k, mut hint) = (0, 0);
+        while k < nfs {
+            let pivot = match choose(a, f, k, nfs, u, hint) {
+                Some(p) => p,
+                None if root => match fallback(a, f, k, nfs) {
+                    Some(p) => p,
+                    None => return Err(FactorError::Singular(rows[k])),
+                },
+                None => break,
+            };
+            match pivot {
+                Pivot::One(t) => {
+                    hint = t + 1;
+                    swap(a, f, rows, k, t);
+                    let d = eliminate_one(a, f, k);
+                    if !d.is_finite() {
+                        return Err(FactorError::Singular(rows[k]));
+                    }
+                    count_pivot(inertia, d);
+                    fr.d.push(d);
+                    fr.off.push(0.0);
+                    k += 1;
+                }
+                Pivot::Two(t, r) => {
+                    hint = t.max(r) + 1;
+                    swap(a, f, rows, k, t);
+                    let r = if r == k { t } else { r };
+                    swap(a, f, rows, k + 1, r);
+                    let (p, b, c) = eliminate_two(a, f, k);
+                    // The eigenvalues' signs from the determinant, the
+                    // smaller one as det / larger (no cancellation).
+                    let (mean, half) = ((p + c) / 2.0, ((p - c) / 2.0).hypot(b));
+                    let large = if mean >= 0.0 {
+                        mean + half
+                    } else {
+                        mean - half
+                    };
+                    let small = (p * c - b * b) / large;
+                    if !(large.is_finite() && small.is_finite()) {
+                        return Err(FactorError::Singular(rows[k]));
+                    }
+                    count_pivot(inertia, large);
+                    count_pivot(inertia, small);
+                    fr.d.extend([p, c]);
+                    fr.off.extend([b, 0.0]);
+                    k += 2;
                 }
             }
         }
-        Ok(inertia)
+        for &g in rows.iter() {
+            w.map[g] = NONE;
+        }
+        fr.nelim = k;
+        fr.rows.clear();
+        fr.rows.extend_from_slice(rows);
+        fr.l_at = w.l.len();
+        for j in 0..k {
+            w.l.extend_from_slice(&a[j * f + j + 1..(j + 1) * f]);
+        }
+        fr.l_end = w.l.len();
+        let cb = &mut contributions[s - base];
+        cb.delayed = nfs - k;
+        cb.rows.clear();
+        cb.offset = w.stack.len();
+        if !root {
+            let m = f - k;
+            cb.rows.extend_from_slice(&rows[k..]);
+            let at = cb.offset;
+            w.stack.resize(at + m * m, 0.0);
+            for b in 0..m {
+                let from = k + (k + b) * f;
+                w.stack[at + b + b * m..at + (b + 1) * m].copy_from_slice(&a[from + b..from + m]);
+            }
+        }
     }
+    Ok(())
 }
 
 impl Factor for MultifrontalLdl {
@@ -913,7 +1172,7 @@ impl Factor for MultifrontalLdl {
             }
             xf.clear();
             xf.extend(fr.rows.iter().map(|&g| x[g]));
-            let l = &self.l[fr.l_at..fr.l_end];
+            let l = &self.work.l[fr.l_at..fr.l_end];
             let mut at = 0;
             for j in 0..fr.nelim {
                 let col = &l[at..at + f - j - 1];
@@ -954,7 +1213,7 @@ impl Factor for MultifrontalLdl {
             }
             xf.clear();
             xf.extend(fr.rows.iter().map(|&g| x[g]));
-            let l = &self.l[fr.l_at..fr.l_end];
+            let l = &self.work.l[fr.l_at..fr.l_end];
             let mut at = l.len();
             for j in (0..fr.nelim).rev() {
                 at -= f - j - 1;
@@ -970,7 +1229,11 @@ impl Factor for MultifrontalLdl {
     }
 
     fn factor_nonzeros(&self) -> usize {
-        self.l.len()
+        self.work.l.len()
+    }
+
+    fn set_threads(&mut self, threads: usize) {
+        MultifrontalLdl::set_threads(self, threads);
     }
 }
 
@@ -1013,7 +1276,7 @@ mod tests {
         let mut f = MultifrontalLdl::new(&pattern);
         let inertia = f.factor(&values).unwrap();
         assert_eq!((inertia.positive, inertia.negative), (1, 1));
-        let largest = f.l.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let largest = f.work.l.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         assert!(largest <= 1.0 / THRESHOLD, "largest entry of L {largest}");
         let b = [1.0, 2.0];
         let mut x = b;

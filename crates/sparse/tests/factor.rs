@@ -452,3 +452,66 @@ fn a_singular_matrix_is_an_error_for_the_pivoting_factorisation() {
     let inertia = f.factor(&pattern.assemble(&[1.0, 2.0, 1.0, -3.0])).unwrap();
     assert_eq!((inertia.positive, inertia.negative), (1, 2));
 }
+
+#[test]
+fn a_large_grid_is_factorised_in_two_subtrees_with_the_same_result_in_one_thread_or_two() {
+    // Chains of at least 4 096 rows are dissected and split: two subtrees
+    // factorised and solved side by side. The arithmetic is the same in
+    // one thread as in two, to the bit; a failed factorisation leaves the
+    // next one as if it had not happened.
+    for (t, v, n, m) in [
+        {
+            let (t, v) = kkt(4000, 1800, 0.0, 11);
+            (t, v, 4000, 1800)
+        },
+        {
+            let (t, v) = every_third_fixed(4500, 0.0);
+            (t, v, 4500, 1500)
+        },
+    ] {
+        let pattern = Pattern::new(n + m, &t).unwrap();
+        let values = pattern.assemble(&v);
+        let b: Vec<f64> = (0..n + m).map(|i| (0.37 * i as f64).sin()).collect();
+        let mut solutions = Vec::new();
+        for threads in [1, 2] {
+            let mut f = sparse::MultifrontalLdl::new(&pattern);
+            f.set_threads(threads);
+            assert_eq!(f.split(), Some(threads), "n={n}");
+            let inertia = f.factor(&values).unwrap();
+            assert_eq!(
+                (inertia.positive, inertia.negative, inertia.zero),
+                (n, m, 0),
+                "n={n}"
+            );
+            let mut x = b.clone();
+            f.solve(&mut x);
+            let error = backward_error(&pattern, &values, &x, &b);
+            assert!(
+                error < 1e-13,
+                "n={n}, {threads} threads: backward error {error}"
+            );
+            // A singular matrix (one dual row and column zero) fails; the
+            // next factorisation is the first one's again.
+            let mut singular = v.clone();
+            for (k, &(i, j)) in t.iter().enumerate() {
+                if i == n + m / 2 || j == n + m / 2 {
+                    singular[k] = 0.0;
+                }
+            }
+            assert!(f.factor(&pattern.assemble(&singular)).is_err());
+            f.factor(&values).unwrap();
+            let mut again = b.clone();
+            f.solve(&mut again);
+            assert_eq!(x, again, "n={n}, {threads} threads");
+            solutions.push((x, f.delayed()));
+        }
+        assert_eq!(solutions[0], solutions[1], "n={n}");
+        let mut native = Kind::Native.factor(&pattern).unwrap();
+        if native.factor(&values).is_ok() {
+            let mut y = b.clone();
+            native.solve(&mut y);
+            let diff = max_difference(&solutions[0].0, &y);
+            assert!(diff < 1e-8, "n={n}: {diff} from the unpivoted LDLᵀ");
+        }
+    }
+}

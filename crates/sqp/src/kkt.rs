@@ -38,6 +38,8 @@ pub(crate) const REFINEMENT_STEPS: usize = 10;
 pub(crate) type UpperCsc = (Vec<usize>, Vec<usize>, Vec<f64>);
 
 pub(crate) struct Kkt {
+    /// The most threads of the factorisation ([`Kkt::set_threads`]).
+    threads: usize,
     pub n: usize,
     pub m: usize,
     /// The augmentation `ρ` of `B + ρ J_Eᵀ J_E` in the base.
@@ -205,7 +207,15 @@ impl Kkt {
             dual_reg: if kind.pivots() { 0.0 } else { DELTA_DUAL },
             kind,
             factorizations: 0,
+            threads: sparse::default_threads(),
         })
+    }
+
+    /// The most threads the factorisation may use (see
+    /// [`sparse::Factor::set_threads`]).
+    pub fn set_threads(&mut self, threads: usize) {
+        self.threads = threads;
+        self.factor.set_threads(threads);
     }
 
     pub fn is_fixed(&self, j: usize) -> bool {
@@ -370,6 +380,7 @@ impl Kkt {
             return Ok(false);
         }
         self.factor = Kind::Multifrontal.factor(&self.pattern)?;
+        self.factor.set_threads(self.threads);
         self.kind = Kind::Multifrontal;
         self.dual_reg = 0.0;
         Ok(true)

@@ -101,7 +101,7 @@ pub struct Detailed {
 /// `print_level`, `linear_solver` = `native` | `multifrontal` |
 /// `suitesparse`, `qp_solver` = `ipm` | `clarabel`, `restoration_proximal`,
 /// `elastic` = `yes` | `no`, `active_set` = `yes` | `no`, `convex_hessian` =
-/// `yes` | `no`, `pivot_on_failure` = `yes` | `no`) on top.
+/// `yes` | `no`, `pivot_on_failure` = `yes` | `no`, `threads` = `1` | `2`) on top.
 pub fn native_options(options: &Options) -> Result<Settings, OptionsError> {
     options.validate()?;
     if options.hessian == HessianMode::LimitedMemory {
@@ -153,6 +153,12 @@ pub fn native_options(options: &Options) -> Result<Settings, OptionsError> {
             "active_set" => s.active_set = yes_no(value)?,
             "convex_hessian" => s.convex_hessian = yes_no(value)?,
             "pivot_on_failure" => s.pivot_on_failure = yes_no(value)?,
+            "threads" => {
+                s.threads = match count(value)? {
+                    t @ (1 | 2) => t,
+                    _ => return Err(bad("expected 1 or 2")),
+                }
+            }
             "qp_solver" => {
                 s.qp_solver = match value {
                     NativeValue::Str(t) if t == "ipm" => QpSolver::Ipm,
@@ -173,7 +179,7 @@ pub fn native_options(options: &Options) -> Result<Settings, OptionsError> {
             }
             _ => {
                 return Err(bad(
-                    "unknown sqp option (known: tol, acceptable_tol, constr_viol_tol, max_iter, qp_max_iter, print_level, linear_solver, qp_solver, restoration_proximal, elastic, active_set, convex_hessian, pivot_on_failure)",
+                    "unknown sqp option (known: tol, acceptable_tol, constr_viol_tol, max_iter, qp_max_iter, print_level, linear_solver, qp_solver, restoration_proximal, elastic, active_set, convex_hessian, pivot_on_failure, threads)",
                 ))
             }
         }

@@ -79,6 +79,12 @@ pub struct Settings {
     /// on the pivoting one ([`sparse::Kind::Multifrontal`]), which the
     /// rest of the solve keeps ([`crate::kkt::Kkt::use_pivoting`]).
     pub pivot_on_failure: bool,
+    /// The most threads of the pivoting factorisation (1 or 2): KKT
+    /// matrices of at least 4 096 rows whose grid splits in two are
+    /// factorised in two subtrees at once ([`sparse::MultifrontalLdl`]),
+    /// with the same results in one thread as in two. Default: 2 where the
+    /// machine has more than one core.
+    pub threads: usize,
 }
 
 /// The iteration limit of the step QPs at infeasible points until one has
@@ -202,6 +208,7 @@ impl Default for Settings {
             active_set: true,
             convex_hessian: false,
             pivot_on_failure: true,
+            threads: sparse::default_threads(),
         }
     }
 }
@@ -347,6 +354,7 @@ pub(crate) fn solve(
         settings.linear_solver,
     )
     .map_err(|e| format!("KKT analysis failed: {e}"))?;
+    kkt.set_threads(settings.threads);
     let mut eval = Evaluator::new(nlp, &data.jacobian);
     eval.convex = settings.convex_hessian;
     let nnz_h = data.hessian.len();
