@@ -277,9 +277,9 @@ impl Solver for Sqp {
 
     fn availability(&self) -> Availability {
         let linear = if Kind::available().contains(&Kind::SuiteSparse) {
-            "pure-Rust multifrontal LDLᵀ (1×1/2×2 pivots) + AMD (linear_solver=suitesparse: SuiteSparse LDL 2.2 + AMD 2.4, unpivoted, from libsuitesparse-dev; native: pure-Rust unpivoted LDLᵀ)"
+            "pure-Rust multifrontal LDLᵀ (1×1/2×2 pivots) + AMD, or on large grids one level of nested dissection with two subtrees in two threads (linear_solver=suitesparse: SuiteSparse LDL 2.2 + AMD 2.4, unpivoted, from libsuitesparse-dev; native: pure-Rust unpivoted LDLᵀ)"
         } else {
-            "pure-Rust multifrontal LDLᵀ (1×1/2×2 pivots) + AMD (linear_solver=native: pure-Rust unpivoted LDLᵀ)"
+            "pure-Rust multifrontal LDLᵀ (1×1/2×2 pivots) + AMD, or on large grids one level of nested dissection with two subtrees in two threads (linear_solver=native: pure-Rust unpivoted LDLᵀ)"
         };
         Availability::Available {
             versions: format!("optcon SQP {}, {linear}", env!("CARGO_PKG_VERSION")),
