@@ -10,10 +10,12 @@
 //! an elimination tree in which `A`'s and `B`'s columns form disjoint
 //! subtrees below `S`'s, and the two can be factorised at once.
 //!
-//! Each half is ordered by AMD on the graph of the half *with* the
-//! separator, and the separator's vertices then dropped from that order:
-//! AMD on the half alone sees the vertices next to `S` with too small a
-//! degree, eliminates them first and drags `S` through every later front.
+//! Each half is ordered by AMD on the graph of the half with the
+//! separator, each separator vertex there replaced by [`COPIES`] copies,
+//! and the copies then dropped from that order ([`Graph::with_heavy`]):
+//! on the half alone, or with the separator's single vertices, AMD saw
+//! the vertices next to `S` with too small a degree, eliminated them
+//! first and dragged `S` through every later front.
 
 use crate::ldl::amd_of;
 use crate::pattern::Pattern;

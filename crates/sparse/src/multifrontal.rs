@@ -303,7 +303,7 @@ struct FrontFactor {
     rows: Vec<usize>,
     nelim: usize,
     /// Where `L`'s columns below the diagonal start and end in
-    /// [`MultifrontalLdl`]'s `l`: one after the other, column `j` holding
+    /// [`Work::l`] of [`MultifrontalLdl`]'s `work`: one after the other, column `j` holding
     /// the front's rows `j + 1..f`, so the solves read nothing else.
     l_at: usize,
     l_end: usize,
@@ -327,8 +327,16 @@ struct Contribution {
 /// The work arrays of the numeric phase, one set per thread.
 #[derive(Debug, Clone, Default)]
 struct Work {
-    /// Every front's columns of `L`, front after front (see
-    /// [`MultifrontalLdl`]'s `work`).
+    /// Every front's columns of `L`, front after front in the order the
+    /// solves visit them: one stream of memory, not one allocation per
+    /// front (see [`FrontFactor`]). With one vector per front, and `D`
+    /// applied in a pass of its own, the solves of the consistent gait at
+    /// N_t = 512 took 1.94 and 2.16 s of two runs (814 solves, against
+    /// 8.9 ms per factorisation), now 1.49 and 1.24 s; the sagittal arm's
+    /// α_cc at N_t = 2048 3.66 and 3.29 s, now 2.24 and 1.53 s, with the
+    /// same iterates to the bit (`bench --backend sqp`, old and new builds
+    /// alternated, both with AMD's order). The second part of a [`Split`]
+    /// writes its own, appended to the first's after it.
     l: Vec<f64>,
     /// The contribution blocks waiting for their parents, children on top:
     /// the supernodes are visited in postorder, so a front's children are
@@ -467,7 +475,8 @@ enum Pivot {
 /// Pure-Rust multifrontal LDLᵀ with threshold Bunch–Kaufman pivoting.
 #[derive(Debug, Clone)]
 pub struct MultifrontalLdl {
-    /// `perm[k]`: the original index of permuted column `k` (AMD, then postorder).
+    /// `perm[k]`: the original index of permuted column `k` (AMD or the
+    /// dissected order, then postorder).
     perm: Vec<usize>,
     /// The permuted lower triangle by columns (diagonal first), and where
     /// each entry comes from in the pattern's values.
@@ -476,19 +485,10 @@ pub struct MultifrontalLdl {
     lower_source: Vec<usize>,
     sn: Supernodes,
     fronts: Vec<FrontFactor>,
-    /// Every front's columns of `L`, front after front in the order the
-    /// solves visit them: one stream of memory, not one allocation per
-    /// front (see [`FrontFactor`]). With one vector per front, and `D`
-    /// applied in a pass of its own, the solves of the consistent gait at
-    /// N_t = 512 took 1.94 and 2.16 s of two runs (814 solves, against
-    /// 8.9 ms per factorisation), now 1.49 and 1.24 s; the sagittal arm's
-    /// α_cc at N_t = 2048 3.66 and 3.29 s, now 2.24 and 1.53 s, with the
-    /// same iterates to the bit (`bench --backend sqp`, old and new builds
-    /// alternated).
-    /// (That stream is `work.l`, [`Work::l`].)
     contributions: Vec<Contribution>,
-    /// The numeric phase's arrays, and a second set for the second of
-    /// the [`Split`]'s subtrees.
+    /// The numeric phase's arrays (`work.l` holds every front's columns of
+    /// `L`, see [`Work::l`]), and a second set for the second of the
+    /// [`Split`]'s subtrees.
     work: Work,
     side: Work,
     /// Two subtrees factorised side by side, if the order has them.
@@ -508,8 +508,9 @@ pub struct MultifrontalLdl {
 }
 
 impl MultifrontalLdl {
-    /// Orders `pattern` by AMD and a postorder, and finds its supernodes,
-    /// small ones merged into their parents.
+    /// Orders `pattern` by AMD (or, from 4 096 rows, by one level
+    /// of nested dissection where that splits) and a postorder, and finds
+    /// its supernodes, small ones merged into their parents.
     pub fn new(pattern: &Pattern) -> MultifrontalLdl {
         MultifrontalLdl::analysed(pattern, true)
     }

@@ -297,6 +297,8 @@ fn the_pivoting_factorisation_solves_saddle_points_with_a_zero_block() {
         let pattern = Pattern::new(n + m, &t).unwrap();
         let values = pattern.assemble(&v);
         let mut f = sparse::MultifrontalLdl::new(&pattern);
+        // Below 4 096 rows the order is AMD's, in one piece.
+        assert_eq!(f.split(), None);
         let inertia = f.factor(&values).unwrap();
         assert_eq!(
             (inertia.positive, inertia.negative, inertia.zero),
@@ -490,19 +492,31 @@ fn a_large_grid_is_factorised_in_two_subtrees_with_the_same_result_in_one_thread
                 error < 1e-13,
                 "n={n}, {threads} threads: backward error {error}"
             );
-            // A singular matrix (one dual row and column zero) fails; the
-            // next factorisation is the first one's again.
+            // A singular matrix (one dual row and column zero: it fails
+            // at the root) and matrices with an infinite pivot at either
+            // end of the grid (they fail inside one of the two parts)
+            // fail; the next factorisation is the first one's again.
+            let mut bad = Vec::new();
             let mut singular = v.clone();
             for (k, &(i, j)) in t.iter().enumerate() {
                 if i == n + m / 2 || j == n + m / 2 {
                     singular[k] = 0.0;
                 }
             }
-            assert!(f.factor(&pattern.assemble(&singular)).is_err());
-            f.factor(&values).unwrap();
-            let mut again = b.clone();
-            f.solve(&mut again);
-            assert_eq!(x, again, "n={n}, {threads} threads");
+            bad.push(singular);
+            for at in [3, n - 3] {
+                let mut infinite = v.clone();
+                let k = t.iter().position(|&e| e == (at, at)).unwrap();
+                infinite[k] = f64::INFINITY;
+                bad.push(infinite);
+            }
+            for values_bad in &bad {
+                assert!(f.factor(&pattern.assemble(values_bad)).is_err());
+                f.factor(&values).unwrap();
+                let mut again = b.clone();
+                f.solve(&mut again);
+                assert_eq!(x, again, "n={n}, {threads} threads");
+            }
             solutions.push((x, f.delayed()));
         }
         assert_eq!(solutions[0], solutions[1], "n={n}");

@@ -1,6 +1,8 @@
-//! A pendulum swung up on a grid long enough for its KKT matrices (7 505
-//! rows) to be dissected and factorised in two subtrees at once: one
-//! thread or two, the SQP takes the same iterates to the last bit.
+//! A pendulum swung up on a grid long enough for its KKT matrices (7 503
+//! rows) to be dissected and factorised in two subtrees at once (they
+//! split, `Split { a: 1, m: 752, b: 1501 }`, by a temporary print of the
+//! analysis; the sparse crate's own test asserts the split on chains like
+//! it): one thread or two, the SQP takes the same iterates to the last bit.
 
 use nlp::{EvalError, NativeValue, Nlp, Options, Solver, StatusKind};
 
