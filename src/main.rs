@@ -817,6 +817,11 @@ fn compare(
                 };
                 let again =
                     optcon::solve_case_from(&case, Some(from)).map_err(|e| e.to_string())?;
+                println!(
+                    "{}  (cross-check, from {}'s solution)",
+                    optcon::tables::solve_line(&again.run),
+                    from.run.backend
+                );
                 Ok(again.run)
             },
         );

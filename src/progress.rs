@@ -373,6 +373,12 @@ impl Bar {
         });
     }
 
+    /// Adds `more` cases to the total: work found on the way (the bench's
+    /// cross-checks).
+    pub fn grow(&self, more: usize) {
+        self.with(|s| s.total += more);
+    }
+
     /// Counts one more case as finished (the estimate of the time left
     /// uses the mean time per finished case) without drawing.
     pub fn advance(&self) {
@@ -547,5 +553,18 @@ mod tests {
         let text = bar.with(|s| s.text());
         assert!(text.contains(" 2/3 b, "), "{text}");
         assert_eq!(bar.with(|s| s.line.drawn), 0);
+    }
+
+    #[test]
+    fn a_bar_grows_by_the_cases_found_on_the_way() {
+        let bar = Bar::hidden(2);
+        bar.finished("a");
+        bar.finished("b");
+        // Two more found after both: shown as the third of four, not as
+        // the second of two.
+        bar.grow(2);
+        bar.show("c");
+        let text = bar.with(|s| s.text());
+        assert!(text.contains(" 3/4 c"), "{text}");
     }
 }

@@ -614,6 +614,13 @@ fn compare_cross_checks_a_disagreement_from_the_better_solution() {
                 && text.contains("cross-checks: in"),
             "{text}"
         );
+        // The cross-check's own solve has its line in the solve table.
+        let from = pair["better"].as_str().unwrap();
+        assert!(
+            text.lines().any(|l| l.contains(worse)
+                && l.ends_with(&format!("(cross-check, from {from}'s solution)"))),
+            "{text}"
+        );
     }
     std::fs::remove_dir_all(&dir).ok();
 }

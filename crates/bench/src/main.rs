@@ -283,8 +283,8 @@ fn check_key(c: &Comparison, p: &optcon::compare::Pair) -> CheckKey {
 
 /// The cross-checks of one model's grid (`--cross-check`): each pair of
 /// `block`'s solves that disagrees, or where one failed, has its worse
-/// backend solved again from the better one's solution; the results go
-/// into `checks`.
+/// backend solved again from the better one's solution; returns the
+/// results by case and pair.
 fn cross_check_block(
     block: &[(
         Option<&mechanics::file::Variant>,
@@ -297,8 +297,8 @@ fn cross_check_block(
     options: &nlp::Options,
     args: &Args,
     tol: &Tolerances,
-    checks: &mut BTreeMap<CheckKey, optcon::compare::CrossCheck>,
-) {
+    bar: &optcon::progress::Bar,
+) -> Vec<(CheckKey, optcon::compare::CrossCheck)> {
     let runs: Vec<Run> = block.iter().map(|b| b.3.run.clone()).collect();
     let mut cs = compare_all(&runs, tol);
     optcon::compare::cross_check(
@@ -320,7 +320,16 @@ fn cross_check_block(
                 progress: optcon::progress::Progress::Quiet,
                 force: args.force,
             };
-            let again = solve_case_from(&case, Some(from)).map_err(|e| {
+            // Each cross-check is a case of the progress bar's, found on the way.
+            bar.grow(1);
+            bar.show(&format!(
+                "{} {} {} from {}'s solution (cross-check)",
+                worse.model, worse.criterion, worse.backend, better.backend
+            ));
+            let again = solve_case_from(&case, Some(from));
+            bar.clear();
+            bar.advance();
+            let again = again.map_err(|e| {
                 println!(
                     "    cross-check: {} {} {} from {}'s solution could not run: {e}",
                     worse.model, worse.criterion, worse.backend, better.backend
@@ -340,13 +349,13 @@ fn cross_check_block(
             Ok(again.run)
         },
     );
-    for c in &cs {
-        for p in &c.pairs {
-            if let Some(x) = &p.cross_check {
-                checks.insert(check_key(c, p), x.clone());
-            }
-        }
-    }
+    cs.iter()
+        .flat_map(|c| {
+            c.pairs
+                .iter()
+                .filter_map(move |p| p.cross_check.clone().map(|x| (check_key(c, p), x)))
+        })
+        .collect()
 }
 
 /// [`solve_case_from`] `repeat` times, keeping the fastest solve. The
@@ -792,7 +801,9 @@ fn run(args: Args) -> Result<()> {
                 }
             }
             if args.cross_check && usable.len() > 1 {
-                cross_check_block(&block, model, *grid, &options, &args, &tol, &mut checks);
+                checks.extend(cross_check_block(
+                    &block, model, *grid, &options, &args, &tol, &bar,
+                ));
             }
         }
     }
