@@ -86,16 +86,18 @@ impl Graph {
         (level, order)
     }
 
-    /// The CSC pattern (both triangles, rows sorted) of the subgraph on
-    /// `vertices`, numbered by their positions there; `local` is scratch
-    /// of length `n`, `usize::MAX` on entry and on exit.
+    /// The CSC pattern (both triangles and the diagonal, rows sorted) of
+    /// the subgraph on `vertices`, numbered by their positions there;
+    /// `local` is scratch of length `n`, `usize::MAX` on entry and on exit.
+    /// (The diagonal means nothing to AMD, but its checks, in a debug
+    /// build, expect at least `n` entries.)
     fn induced(&self, vertices: &[usize], local: &mut [usize]) -> (Vec<usize>, Vec<usize>) {
         for (k, &v) in vertices.iter().enumerate() {
             local[v] = k;
         }
         let mut start = vec![0usize];
         let mut rows = Vec::new();
-        for &v in vertices {
+        for (k, &v) in vertices.iter().enumerate() {
             let from = rows.len();
             rows.extend(
                 self.neighbours(v)
@@ -103,6 +105,7 @@ impl Graph {
                     .map(|&w| local[w])
                     .filter(|&k| k != usize::MAX),
             );
+            rows.push(k);
             rows[from..].sort_unstable();
             start.push(rows.len());
         }
@@ -112,8 +115,8 @@ impl Graph {
         (start, rows)
     }
 
-    /// The CSC pattern (both triangles, rows sorted) of the subgraph on
-    /// `half` and `sep`, each separator vertex replaced by [`COPIES`]
+    /// The CSC pattern (both triangles and the diagonal, rows sorted) of
+    /// the subgraph on `half` and `sep`, each separator vertex replaced by [`COPIES`]
     /// copies joined to one another and to its neighbours: `half`'s
     /// vertices first (numbered by their positions there), then the
     /// copies. AMD sees the vertices next to the separator with the
@@ -137,9 +140,10 @@ impl Graph {
         }
         let mut start = vec![0usize];
         let mut rows = Vec::new();
-        // Vertex `v`'s row; `own`: the first of its copies, where it is a
-        // separator vertex (joined to the other copies, not to itself).
-        let mut row = |v: usize, own: Option<(usize, usize)>, rows: &mut Vec<usize>| {
+        // Row `me` of the new graph, for vertex `v`; `copies`: the first of
+        // its copies, where it is a separator vertex (joined to them all,
+        // its own diagonal among them).
+        let mut row = |v: usize, me: usize, copies: Option<usize>, rows: &mut Vec<usize>| {
             let from = rows.len();
             for &w in self.neighbours(v) {
                 match local[w] {
@@ -148,8 +152,9 @@ impl Graph {
                     k => rows.push(k),
                 }
             }
-            if let Some((first, me)) = own {
-                rows.extend((first..first + COPIES).filter(|&c| c != me));
+            match copies {
+                Some(first) => rows.extend(first..first + COPIES),
+                None => rows.push(me),
             }
             rows[from..].sort_unstable();
             let mut keep = from;
@@ -162,13 +167,13 @@ impl Graph {
             rows.truncate(keep);
             start.push(rows.len());
         };
-        for &v in half {
-            row(v, None, &mut rows);
+        for (k, &v) in half.iter().enumerate() {
+            row(v, k, None, &mut rows);
         }
         for (k, &v) in sep.iter().enumerate() {
             let first = h + k * COPIES;
             for c in 0..COPIES {
-                row(v, Some((first, first + c)), &mut rows);
+                row(v, first + c, Some(first), &mut rows);
             }
         }
         for &v in half.iter().chain(sep) {
