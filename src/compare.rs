@@ -255,6 +255,17 @@ pub fn compare(runs: &[&Run], tol: &Tolerances) -> Option<Comparison> {
 }
 
 /// A run's case: model, variant, criterion, N_t, N_k.
+/// The case a comparison compares: [`case_of`] its runs.
+fn case_of_comparison(c: &Comparison) -> (String, Option<String>, String, usize, usize) {
+    (
+        c.model.clone(),
+        c.variant.clone(),
+        c.criterion.clone(),
+        c.nt,
+        c.nk,
+    )
+}
+
 fn case_of(r: &Run) -> (String, Option<String>, String, usize, usize) {
     (
         r.model.clone(),

@@ -1,7 +1,7 @@
 //! Cross-checks of disagreements: the worse backend of a pair solved
 //! again from the better solution, and what that says.
 
-use super::{case_of, differences, Comparison, Tolerances};
+use super::{case_of, case_of_comparison, differences, Comparison, Tolerances};
 use crate::run::Run;
 use serde::Serialize;
 
@@ -167,14 +167,7 @@ pub fn cross_check<S>(
     mut solve: impl FnMut(&S, &S) -> Result<Run, String>,
 ) {
     for (k, j, worse, better) in cross_check_plan(cs) {
-        let c = &cs[k];
-        let case = (
-            c.model.clone(),
-            c.variant.clone(),
-            c.criterion.clone(),
-            c.nt,
-            c.nk,
-        );
+        let case = case_of_comparison(&cs[k]);
         let find = |backend: &str| {
             solves.iter().find(|s| {
                 let r = run_of(s);

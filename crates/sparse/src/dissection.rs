@@ -87,35 +87,6 @@ impl Graph {
     }
 
     /// The CSC pattern (both triangles and the diagonal, rows sorted) of
-    /// the subgraph on `vertices`, numbered by their positions there;
-    /// `local` is scratch of length `n`, `usize::MAX` on entry and on exit.
-    /// (The diagonal means nothing to AMD, but its checks, in a debug
-    /// build, expect at least `n` entries.)
-    fn induced(&self, vertices: &[usize], local: &mut [usize]) -> (Vec<usize>, Vec<usize>) {
-        for (k, &v) in vertices.iter().enumerate() {
-            local[v] = k;
-        }
-        let mut start = vec![0usize];
-        let mut rows = Vec::new();
-        for (k, &v) in vertices.iter().enumerate() {
-            let from = rows.len();
-            rows.extend(
-                self.neighbours(v)
-                    .iter()
-                    .map(|&w| local[w])
-                    .filter(|&k| k != usize::MAX),
-            );
-            rows.push(k);
-            rows[from..].sort_unstable();
-            start.push(rows.len());
-        }
-        for &v in vertices {
-            local[v] = usize::MAX;
-        }
-        (start, rows)
-    }
-
-    /// The CSC pattern (both triangles and the diagonal, rows sorted) of
     /// the subgraph on `half` and `sep`, each separator vertex replaced by [`COPIES`]
     /// copies joined to one another and to its neighbours: `half`'s
     /// vertices first (numbered by their positions there), then the
@@ -123,8 +94,10 @@ impl Graph {
     /// separator's weight in their degree and orders them late, and the
     /// separator's own vertices later still; without it (or without the
     /// separator) it ordered each half of a chain from the separator's
-    /// side out, and the separator was in every front. `local` is scratch
-    /// of length `n`, `usize::MAX` on entry and on exit.
+    /// side out, and the separator was in every front. With `sep` empty,
+    /// the subgraph on `half` alone. The diagonal means nothing to AMD, but
+    /// its checks, in a debug build, expect at least `n` entries. `local`
+    /// is scratch of length `n`, `usize::MAX` on entry and on exit.
     fn with_heavy(
         &self,
         half: &[usize],
@@ -203,7 +176,7 @@ pub(crate) fn dissect(pattern: &Pattern) -> Option<Vec<usize>> {
     }
     // A pseudo-peripheral root (George and Liu): restart from a vertex of
     // least degree in the last level while the depth grows.
-    let mut root = (0..n).max_by_key(|&v| g.neighbours(v).len())?;
+    let root = (0..n).max_by_key(|&v| g.neighbours(v).len())?;
     let (mut level, mut order) = g.levels(root);
     let mut depth = level[*order.last()?];
     for _ in 0..8 {
@@ -217,9 +190,8 @@ pub(crate) fn dissect(pattern: &Pattern) -> Option<Vec<usize>> {
         if d2 <= depth {
             break;
         }
-        (root, level, order, depth) = (last, l2, o2, d2);
+        (level, order, depth) = (l2, o2, d2);
     }
-    let _ = root;
     // Level sizes; unreached vertices (other components) join half B.
     let mut size = vec![0usize; depth + 1];
     for &v in &order {
@@ -263,7 +235,8 @@ pub(crate) fn dissect(pattern: &Pattern) -> Option<Vec<usize>> {
                 .map(|k| vertices[k]),
         );
     }
-    let (start, rows) = g.induced(&sep, &mut local);
+    // The separator's own order: its subgraph, nothing made heavy.
+    let (start, rows) = g.with_heavy(&sep, &[], &mut local);
     result.extend(amd_of(sep.len(), &start, &rows).into_iter().map(|k| sep[k]));
     debug_assert_eq!(result.len(), n);
     Some(result)

@@ -461,14 +461,16 @@ fn a_large_grid_is_factorised_in_two_subtrees_with_the_same_result_in_one_thread
     // factorised and solved side by side. The arithmetic is the same in
     // one thread as in two, to the bit; a failed factorisation leaves the
     // next one as if it had not happened.
-    for (t, v, n, m) in [
+    // The unpivoted LDLᵀ factorises the first (and its solution is
+    // compared), not the second: its zero dual pivots come first there.
+    for (t, v, n, m, unpivoted) in [
         {
             let (t, v) = kkt(4000, 1800, 0.0, 11);
-            (t, v, 4000, 1800)
+            (t, v, 4000, 1800, true)
         },
         {
             let (t, v) = every_third_fixed(4500, 0.0);
-            (t, v, 4500, 1500)
+            (t, v, 4500, 1500, false)
         },
     ] {
         let pattern = Pattern::new(n + m, &t).unwrap();
@@ -521,7 +523,8 @@ fn a_large_grid_is_factorised_in_two_subtrees_with_the_same_result_in_one_thread
         }
         assert_eq!(solutions[0], solutions[1], "n={n}");
         let mut native = Kind::Native.factor(&pattern).unwrap();
-        if native.factor(&values).is_ok() {
+        assert_eq!(native.factor(&values).is_ok(), unpivoted, "n={n}");
+        if unpivoted {
             let mut y = b.clone();
             native.solve(&mut y);
             let diff = max_difference(&solutions[0].0, &y);
