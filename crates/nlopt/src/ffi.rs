@@ -27,6 +27,7 @@ use nlopt_sys as sys;
 use nlp::{EvalError, IterInfo, Nlp, Observer, OptionsError, SolveError};
 
 use crate::problem::ProblemData;
+use crate::scaling::Scales;
 use crate::Settings;
 
 /// The `(major, minor, bugfix)` version of the NLopt linked at run time.
@@ -44,7 +45,7 @@ pub(crate) struct RunOutput {
     pub code: i32,
     /// The returned free variables (NLopt's best point).
     pub y: Vec<f64>,
-    /// NLopt's objective value at `y`.
+    /// NLopt's objective value at `y`, unscaled.
     pub opt_f: f64,
     /// `nlopt_get_errmsg` after the solve, if set.
     pub errmsg: Option<String>,
@@ -66,6 +67,7 @@ pub(crate) struct RunOutput {
 pub(crate) fn run(
     nlp: &dyn Nlp,
     data: &ProblemData,
+    scales: &Scales,
     settings: &Settings,
     observer: &mut dyn Observer,
 ) -> Result<RunOutput, SolveError> {
@@ -74,8 +76,17 @@ pub(crate) fn run(
     let lower = data.shrink(&data.x_lower);
     let upper = data.shrink(&data.x_upper);
     let mut y = data.shrink(&data.x0);
-    let eq_tol = vec![settings.constraint_tol; meq];
-    let ineq_tol = vec![settings.constraint_tol; mineq];
+    // Each row's tolerance in its scaled units: the same in the NLP's.
+    let eq_tol: Vec<f64> = scales
+        .eq
+        .iter()
+        .map(|s| s * settings.constraint_tol)
+        .collect();
+    let ineq_tol: Vec<f64> = scales
+        .ineq
+        .iter()
+        .map(|s| s * settings.constraint_tol)
+        .collect();
     let xtol_abs = match &settings.xtol_abs {
         Some(v) if v.len() != data.n => {
             return Err(OptionsError {
@@ -97,6 +108,7 @@ pub(crate) fn run(
     let mut callbacks = Callbacks {
         nlp,
         data,
+        scales,
         observer,
         opt: opt.raw,
         report_after: if mineq > 0 {
@@ -218,7 +230,7 @@ pub(crate) fn run(
     Ok(RunOutput {
         code,
         y,
-        opt_f,
+        opt_f: opt_f / scales.objective,
         errmsg,
         evaluations: callbacks.evaluations,
         callback_time: callbacks.callback_time.as_secs_f64(),
@@ -292,11 +304,24 @@ enum Stage {
 }
 
 /// What the trampolines reach through their data pointer.
+impl Scales {
+    /// The factors of one m-constraint's rows (none for the objective).
+    fn of(&self, stage: Stage) -> &[f64] {
+        match stage {
+            Stage::Objective => &[],
+            Stage::Equality => &self.eq,
+            Stage::Inequality => &self.ineq,
+        }
+    }
+}
+
 struct Callbacks<'a> {
     nlp: &'a dyn Nlp,
     data: &'a ProblemData,
     observer: &'a mut dyn Observer,
     /// The optimiser being run, for `nlopt_force_stop`.
+    /// The factors SLSQP's objective and rows are multiplied by.
+    scales: &'a Scales,
     opt: NonNull<sys::nlopt_opt_s>,
     report_after: Stage,
     /// The full point (fixed variables at their values).
@@ -537,8 +562,9 @@ extern "C" fn objective(n: c_uint, x: *const f64, gradient: *mut f64, data: *mut
                 .gradient(&cb.x, &mut cb.grad)
                 .map_err(|e| failed("gradient", e))?;
             finite("gradient", &cb.grad)?;
+            let scale = cb.scales.objective;
             for (o, &i) in out.iter_mut().zip(&cb.data.free) {
-                *o = cb.grad[i];
+                *o = scale * cb.grad[i];
             }
             Ok(())
         });
@@ -568,7 +594,7 @@ extern "C" fn objective(n: c_uint, x: *const f64, gradient: *mut f64, data: *mut
     if cb.report_after == Stage::Objective {
         cb.report(y);
     }
-    f
+    cb.scales.objective * f
 }
 
 /// Shared body of the two `nlopt_mfunc`s: the residuals of `rows` NLopt
@@ -619,8 +645,9 @@ unsafe fn constraint_set(
     let ok = cb
         .guarded("constraints", |cb| {
             cb.ensure_g(y)?;
+            let scales = cb.scales.of(stage);
             for (p, r) in result.iter_mut().enumerate() {
-                *r = residual(cb.data, &cb.g, p);
+                *r = scales[p] * residual(cb.data, &cb.g, p);
             }
             Ok(())
         })
@@ -631,6 +658,11 @@ unsafe fn constraint_set(
                 .guarded("Jacobian", |cb| {
                     cb.ensure_jacobian(y)?;
                     fill(cb.data, &cb.jac, out);
+                    for (row, &scale) in out.chunks_exact_mut(nf).zip(cb.scales.of(stage)) {
+                        if scale != 1.0 {
+                            row.iter_mut().for_each(|v| *v *= scale);
+                        }
+                    }
                     Ok(())
                 })
                 .is_some(),

@@ -38,6 +38,13 @@
 //! - Bounds go to `nlopt_set_lower_bounds` / `nlopt_set_upper_bounds`
 //!   (infinite bounds as ±`HUGE_VAL`). NLopt refuses a starting point
 //!   outside the bounds, so [`Nlp::initial_point`] is projected onto them.
+//! - The objective and each row are scaled by their gradients at the
+//!   start, as Ipopt's default `nlp_scaling_method` does (each multiplied
+//!   by `min(1, 100 / largest entry)`), and each row's tolerance with it,
+//!   so that feasibility means the same in the NLP's units (native option
+//!   `scaling` = `gradient`, the default, or `none`; see `scaling.rs`).
+//!   Everything reported (objective, violation, the observer's values) is
+//!   unscaled.
 //! - A problem with more equality rows than free variables, or too big
 //!   (see [`estimate`]), is an `Err(SolveError::Problem)` before NLopt runs.
 //!
@@ -89,7 +96,7 @@
 //!
 //! Options: [`native_settings`] maps the common [`Options`] and the native
 //! ones under the key `"nlopt"` (`ftol_rel`, `ftol_abs`, `xtol_rel`,
-//! `xtol_abs`, `maxeval`, `maxtime`, `vector_storage`); unknown names are an
+//! `xtol_abs`, `maxeval`, `maxtime`, `scaling`, `vector_storage`); unknown names are an
 //! `Err` before solving.
 //!
 //! ```
@@ -128,6 +135,7 @@
 mod ffi;
 mod options;
 mod problem;
+mod scaling;
 mod size;
 mod status;
 
@@ -254,7 +262,12 @@ impl Solver for Slsqp {
                 user_stopped: false,
             }
         } else {
-            ffi::run(nlp, &data, &settings, observer)?
+            let scales = if settings.gradient_scaling {
+                scaling::Scales::at_start(nlp, &data)
+            } else {
+                scaling::Scales::none(&data)
+            };
+            ffi::run(nlp, &data, &scales, &settings, observer)?
         };
 
         let mut x = data.x0.clone();

@@ -27,6 +27,7 @@ pub const NATIVE_OPTIONS: &[&str] = &[
     "ftol_rel",
     "maxeval",
     "maxtime",
+    "scaling",
     "vector_storage",
     "xtol_abs",
     "xtol_rel",
@@ -57,6 +58,10 @@ pub struct Settings {
     /// The tolerance of every row of the equality and the inequality
     /// m-constraint (absolute, in the units of the NLP's rows).
     pub constraint_tol: f64,
+    /// Scale the objective and each row by their gradients at the
+    /// starting point before SLSQP sees them (`scaling` = `gradient`, the
+    /// default, or `none`); see [`crate::scaling`].
+    pub gradient_scaling: bool,
     /// `nlopt_set_vector_storage`: the number of gradients kept by NLopt's
     /// limited-memory algorithms. SLSQP keeps a dense BFGS matrix and
     /// ignores it; accepted for completeness.
@@ -90,11 +95,12 @@ impl Settings {
 /// error; the default 1e-14 is explained at [`DEFAULT_TOLERANCE`].
 ///
 /// Native options (`Options::native["nlopt"]`), each a number (an integer
-/// where it says so), override the mapping:
+/// where it says so) but `scaling` (`"gradient"`, the default, or
+/// `"none"`), override the mapping:
 /// `ftol_rel`, `ftol_abs`, `xtol_rel` (finite, `>= 0`), `xtol_abs` (finite,
 /// `>= 0`, the same for every variable), `maxeval` (integer `0..=2³¹−1`;
 /// 0 removes the limit), `maxtime` (seconds, finite, `>= 0`; 0 removes the
-/// limit), `vector_storage` (integer `>= 0`). Any other name, a string, or a
+/// limit), `vector_storage` (integer `>= 0`), `scaling`. Any other name, a string, or a
 /// value out of range is an `Err` naming the option, before solving.
 pub fn native_settings(options: &Options, n: usize) -> Result<Settings, OptionsError> {
     options.validate()?;
@@ -117,6 +123,7 @@ pub fn native_settings(options: &Options, n: usize) -> Result<Settings, OptionsE
             .constraint_tolerance
             .unwrap_or(DEFAULT_CONSTRAINT_TOLERANCE),
         vector_storage: None,
+        gradient_scaling: true,
     };
     for (name, value) in options.native_for(BACKEND_NAME) {
         let bad = |reason: String| OptionsError {
@@ -135,6 +142,13 @@ pub fn native_settings(options: &Options, n: usize) -> Result<Settings, OptionsE
             "maxtime" => {
                 let t = non_negative(value).map_err(bad)?;
                 s.maxtime = (t > 0.0).then_some(t);
+            }
+            "scaling" => {
+                s.gradient_scaling = match value {
+                    NativeValue::Str(v) if v == "gradient" => true,
+                    NativeValue::Str(v) if v == "none" => false,
+                    other => return Err(bad(format!("expects gradient or none, got {other:?}"))),
+                }
             }
             "vector_storage" => {
                 s.vector_storage = Some(integer(value, u32::MAX.into()).map_err(bad)? as u32)
@@ -200,6 +214,7 @@ mod tests {
                 maxtime: None,
                 constraint_tol: 1e-8,
                 vector_storage: None,
+                gradient_scaling: true,
             }
         );
         assert!((s.feasibility_threshold() - 1e-6).abs() < 1e-20);

@@ -1,0 +1,139 @@
+//! Gradient-based scaling of the objective and the rows SLSQP sees, as
+//! Ipopt's default `nlp_scaling_method`: each function is multiplied by
+//! `min(1, 100 / g)`, `g` its largest gradient entry over the free
+//! variables at the starting point (at least 1e-8).
+//!
+//! SLSQP starts its quasi-Newton Hessian at the identity and meets every
+//! row to one absolute tolerance, so a badly scaled objective or row costs
+//! it iterations. The rows' tolerances are scaled with them, so a point is
+//! as feasible to SLSQP as before in the NLP's own units; the status and the
+//! reported objective and violation are always the unscaled NLP's.
+
+use nlp::Nlp;
+
+use crate::problem::ProblemData;
+
+/// The largest gradient entry a scaled function keeps at the start.
+const MAX_GRADIENT: f64 = 100.0;
+/// The smallest factor.
+const MIN_SCALE: f64 = 1e-8;
+
+/// The factors SLSQP's functions are multiplied by.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Scales {
+    pub objective: f64,
+    /// One per row of NLopt's equality m-constraint.
+    pub eq: Vec<f64>,
+    /// One per row of NLopt's inequality m-constraint.
+    pub ineq: Vec<f64>,
+}
+
+fn factor(largest: f64) -> f64 {
+    if largest > MAX_GRADIENT {
+        (MAX_GRADIENT / largest).max(MIN_SCALE)
+    } else {
+        1.0
+    }
+}
+
+impl Scales {
+    /// Every factor 1.
+    pub fn none(data: &ProblemData) -> Scales {
+        Scales {
+            objective: 1.0,
+            eq: vec![1.0; data.eq_rows.len()],
+            ineq: vec![1.0; data.ineq_rows.len()],
+        }
+    }
+
+    /// The factors from the gradient `grad` (all variables) and the
+    /// Jacobian values `jac` (in the order of `data.jacobian`) at the start.
+    pub fn from_gradients(data: &ProblemData, grad: &[f64], jac: &[f64]) -> Scales {
+        let objective = factor(data.free.iter().fold(0.0f64, |a, &i| a.max(grad[i].abs())));
+        let mut free = vec![false; data.n];
+        for &i in &data.free {
+            free[i] = true;
+        }
+        let mut largest = vec![0.0f64; data.m];
+        for (&(r, c), &v) in data.jacobian.iter().zip(jac) {
+            if free[c] {
+                largest[r] = largest[r].max(v.abs());
+            }
+        }
+        Scales {
+            objective,
+            eq: data.eq_rows.iter().map(|&r| factor(largest[r])).collect(),
+            ineq: data
+                .ineq_rows
+                .iter()
+                .map(|&(r, _)| factor(largest[r]))
+                .collect(),
+        }
+    }
+
+    /// The factors at the start of `nlp`, or every factor 1 where its
+    /// gradient or Jacobian cannot be evaluated there (the solve then
+    /// reports that failure itself).
+    pub fn at_start(nlp: &dyn Nlp, data: &ProblemData) -> Scales {
+        let mut grad = vec![0.0; data.n];
+        let mut jac = vec![0.0; data.jacobian.len()];
+        let evaluated = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            nlp.gradient(&data.x0, &mut grad).is_ok()
+                && nlp.jacobian_values(&data.x0, &mut jac).is_ok()
+        }))
+        .unwrap_or(false);
+        if evaluated && grad.iter().chain(&jac).all(|v| v.is_finite()) {
+            Scales::from_gradients(data, &grad, &jac)
+        } else {
+            Scales::none(data)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::problem::Side;
+
+    /// Three variables (x2 fixed), an equality row, a two-sided row and an
+    /// upper-only row.
+    fn data() -> ProblemData {
+        ProblemData {
+            n: 3,
+            m: 3,
+            x_lower: vec![-1.0, -1.0, 2.0],
+            x_upper: vec![1.0, 1.0, 2.0],
+            g_lower: vec![0.0, -1.0, f64::NEG_INFINITY],
+            g_upper: vec![0.0, 1.0, 1.0],
+            x0: vec![0.0, 0.0, 2.0],
+            moved_into_bounds: 0,
+            free: vec![0, 1],
+            jacobian: vec![(0, 0), (0, 2), (1, 1), (2, 0), (2, 1)],
+            eq_rows: vec![0],
+            ineq_rows: vec![(1, Side::Upper), (1, Side::Lower), (2, Side::Upper)],
+            constant_rows: vec![],
+            eq_scatter: vec![],
+            ineq_scatter: vec![],
+        }
+    }
+
+    #[test]
+    fn large_gradients_are_scaled_to_100_and_small_ones_kept() {
+        let d = data();
+        // The objective's largest free entry is 400 (the fixed x2's 1e6
+        // does not count); row 0's is 50 (its fixed column's 1e9 does not
+        // count); row 1's 1e12 is floored at 1e-8; row 2's largest is 250.
+        let s = Scales::from_gradients(&d, &[-400.0, 3.0, 1e6], &[50.0, 1e9, 1e12, 1.0, -250.0]);
+        assert_eq!(s.objective, 0.25);
+        assert_eq!(s.eq, vec![1.0]);
+        assert_eq!(s.ineq, vec![1e-8, 1e-8, 0.4]);
+        assert_eq!(
+            Scales::none(&d),
+            Scales {
+                objective: 1.0,
+                eq: vec![1.0],
+                ineq: vec![1.0; 3]
+            }
+        );
+    }
+}
