@@ -38,32 +38,18 @@ enum Finding {
 /// (model, criterion, backend, finding, what was seen at N_t = 16).
 const FINDINGS: &[(&str, &str, &str, Finding, &str)] = &[
     (
-        "gait",
-        "ct",
-        "nlopt",
-        Finding::Fails,
-        "SLSQP stops at an infeasible point (violation 2.8e-4) on the thesis' inconsistent start",
-    ),
-    (
         "weightlifting",
         "ct",
         "nlopt",
         Finding::OtherObjective,
-        "SLSQP finds the degenerate Π_ct = 0 optimum, Ipopt a local one at 1.28",
+        "another local optimum, at 13.67 (Ipopt 1.28, the SQP the degenerate Π_ct = 0); before SLSQP saw the problem scaled (nlopt:scaling=none), the Π_ct = 0 optimum, and it stopped infeasible on the gait's α_ct and 29% above Ipopt on the high jump's, which both agree now",
     ),
     (
         "weightlifting",
         "cc",
         "nlopt",
         Finding::OtherObjective,
-        "another local optimum, 12% lower than Ipopt's",
-    ),
-    (
-        "high_jump",
-        "ct",
-        "nlopt",
-        Finding::OtherObjective,
-        "SLSQP stops feasible 29% above Ipopt's objective (2.223e7 vs 1.720e7 at N_t = 16); before the closed-form dynamics it stopped infeasible (violation 5.5e-5)",
+        "another local optimum, 69% above Ipopt's (4.242 vs 2.512); before SLSQP saw the problem scaled, one 12% below",
     ),
     (
         "arm_sagittal",

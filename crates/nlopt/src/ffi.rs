@@ -73,9 +73,13 @@ pub(crate) fn run(
 ) -> Result<RunOutput, SolveError> {
     let nf = data.n_free();
     let (meq, mineq) = (data.eq_rows.len(), data.ineq_rows.len());
-    let lower = data.shrink(&data.x_lower);
-    let upper = data.shrink(&data.x_upper);
-    let mut y = data.shrink(&data.x0);
+    // SLSQP's variables are the free ones divided by their factors (powers
+    // of two: exact both ways).
+    let down =
+        |v: Vec<f64>| -> Vec<f64> { v.iter().zip(&scales.vars).map(|(x, d)| x / d).collect() };
+    let lower = down(data.shrink(&data.x_lower));
+    let upper = down(data.shrink(&data.x_upper));
+    let mut y = down(data.shrink(&data.x0));
     // Each row's tolerance in its scaled units: the same in the NLP's.
     let eq_tol: Vec<f64> = scales
         .eq
@@ -99,7 +103,7 @@ pub(crate) fn run(
             }
             .into())
         }
-        Some(v) => Some(data.shrink(v)),
+        Some(v) => Some(down(data.shrink(v))),
         None => None,
     };
 
@@ -227,6 +231,7 @@ pub(crate) fn run(
     drop(opt);
     let wall_time = start.elapsed().as_secs_f64();
 
+    let y = scales.up(&y);
     Ok(RunOutput {
         code,
         y,
@@ -305,6 +310,11 @@ enum Stage {
 
 /// What the trampolines reach through their data pointer.
 impl Scales {
+    /// The free variables of SLSQP's point `y`.
+    fn up(&self, y: &[f64]) -> Vec<f64> {
+        y.iter().zip(&self.vars).map(|(v, d)| v * d).collect()
+    }
+
     /// The factors of one m-constraint's rows (none for the objective).
     fn of(&self, stage: Stage) -> &[f64] {
         match stage {
@@ -547,6 +557,8 @@ extern "C" fn objective(n: c_uint, x: *const f64, gradient: *mut f64, data: *mut
         cb.fail(NULL_ARRAY.into());
         return f64::NAN;
     };
+    let y = cb.scales.up(y);
+    let y = &y[..];
     let mut f = cb.guarded("objective", |cb| {
         cb.data.expand_into(y, &mut cb.x);
         let f = cb
@@ -563,8 +575,8 @@ extern "C" fn objective(n: c_uint, x: *const f64, gradient: *mut f64, data: *mut
                 .map_err(|e| failed("gradient", e))?;
             finite("gradient", &cb.grad)?;
             let scale = cb.scales.objective;
-            for (o, &i) in out.iter_mut().zip(&cb.data.free) {
-                *o = scale * cb.grad[i];
+            for ((o, &i), d) in out.iter_mut().zip(&cb.data.free).zip(&cb.scales.vars) {
+                *o = scale * cb.grad[i] * d;
             }
             Ok(())
         });
@@ -642,6 +654,8 @@ unsafe fn constraint_set(
         cb.fail(NULL_ARRAY.into());
         return;
     };
+    let y = cb.scales.up(y);
+    let y = &y[..];
     let ok = cb
         .guarded("constraints", |cb| {
             cb.ensure_g(y)?;
@@ -659,8 +673,8 @@ unsafe fn constraint_set(
                     cb.ensure_jacobian(y)?;
                     fill(cb.data, &cb.jac, out);
                     for (row, &scale) in out.chunks_exact_mut(nf).zip(cb.scales.of(stage)) {
-                        if scale != 1.0 {
-                            row.iter_mut().for_each(|v| *v *= scale);
+                        for (v, d) in row.iter_mut().zip(&cb.scales.vars) {
+                            *v *= scale * d;
                         }
                     }
                     Ok(())

@@ -146,8 +146,8 @@ use nlp::{
 };
 
 pub use options::{
-    native_settings, Settings, DEFAULT_CONSTRAINT_TOLERANCE, DEFAULT_TOLERANCE, FEASIBILITY_FACTOR,
-    NATIVE_OPTIONS,
+    native_settings, Scaling, Settings, DEFAULT_CONSTRAINT_TOLERANCE, DEFAULT_TOLERANCE,
+    FEASIBILITY_FACTOR, NATIVE_OPTIONS,
 };
 pub use size::{estimate, estimate_split, work_lengths, MAX_BYTES, SECONDS_PER_CUBIC_UNIT};
 
@@ -262,10 +262,12 @@ impl Solver for Slsqp {
                 user_stopped: false,
             }
         } else {
-            let scales = if settings.gradient_scaling {
-                scaling::Scales::at_start(nlp, &data)
-            } else {
-                scaling::Scales::none(&data)
+            let scales = match settings.scaling {
+                Scaling::None => scaling::Scales::none(&data),
+                Scaling::Functions => scaling::Scales::at_start(nlp, &data),
+                Scaling::Variables => {
+                    scaling::Scales::at_start(nlp, &data).with_variables(nlp, &data)
+                }
             };
             ffi::run(nlp, &data, &scales, &settings, observer)?
         };

@@ -33,6 +33,20 @@ pub const NATIVE_OPTIONS: &[&str] = &[
     "xtol_rel",
 ];
 
+/// What the backend scales before SLSQP sees the problem (see
+/// `scaling.rs`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Scaling {
+    /// Nothing: SLSQP sees the NLP as it is.
+    None,
+    /// The objective and each row, by their gradients at the start.
+    Functions,
+    /// The functions, and each variable whose curvature in the scaled
+    /// objective at the start is below 1, stretched to curvature 1 (the
+    /// default).
+    Variables,
+}
+
 /// NLopt's stopping criteria and constraint tolerances for one SLSQP solve.
 ///
 /// NLopt stops at the first criterion met. `None` leaves a criterion off,
@@ -58,10 +72,8 @@ pub struct Settings {
     /// The tolerance of every row of the equality and the inequality
     /// m-constraint (absolute, in the units of the NLP's rows).
     pub constraint_tol: f64,
-    /// Scale the objective and each row by their gradients at the
-    /// starting point before SLSQP sees them (`scaling` = `gradient`, the
-    /// default, or `none`); see [`crate::scaling`].
-    pub gradient_scaling: bool,
+    /// What is scaled before SLSQP sees it (native option `scaling`).
+    pub scaling: Scaling,
     /// `nlopt_set_vector_storage`: the number of gradients kept by NLopt's
     /// limited-memory algorithms. SLSQP keeps a dense BFGS matrix and
     /// ignores it; accepted for completeness.
@@ -95,8 +107,8 @@ impl Settings {
 /// error; the default 1e-14 is explained at [`DEFAULT_TOLERANCE`].
 ///
 /// Native options (`Options::native["nlopt"]`), each a number (an integer
-/// where it says so) but `scaling` (`"gradient"`, the default, or
-/// `"none"`), override the mapping:
+/// where it says so) but `scaling` (`"variables"`, the default,
+/// `"functions"` or `"none"`; see [`Scaling`]), override the mapping:
 /// `ftol_rel`, `ftol_abs`, `xtol_rel` (finite, `>= 0`), `xtol_abs` (finite,
 /// `>= 0`, the same for every variable), `maxeval` (integer `0..=2³¹−1`;
 /// 0 removes the limit), `maxtime` (seconds, finite, `>= 0`; 0 removes the
@@ -123,7 +135,7 @@ pub fn native_settings(options: &Options, n: usize) -> Result<Settings, OptionsE
             .constraint_tolerance
             .unwrap_or(DEFAULT_CONSTRAINT_TOLERANCE),
         vector_storage: None,
-        gradient_scaling: true,
+        scaling: Scaling::Variables,
     };
     for (name, value) in options.native_for(BACKEND_NAME) {
         let bad = |reason: String| OptionsError {
@@ -144,10 +156,15 @@ pub fn native_settings(options: &Options, n: usize) -> Result<Settings, OptionsE
                 s.maxtime = (t > 0.0).then_some(t);
             }
             "scaling" => {
-                s.gradient_scaling = match value {
-                    NativeValue::Str(v) if v == "gradient" => true,
-                    NativeValue::Str(v) if v == "none" => false,
-                    other => return Err(bad(format!("expects gradient or none, got {other:?}"))),
+                s.scaling = match value {
+                    NativeValue::Str(v) if v == "none" => Scaling::None,
+                    NativeValue::Str(v) if v == "functions" => Scaling::Functions,
+                    NativeValue::Str(v) if v == "variables" => Scaling::Variables,
+                    other => {
+                        return Err(bad(format!(
+                            "expects none, functions or variables, got {other:?}"
+                        )))
+                    }
                 }
             }
             "vector_storage" => {
@@ -214,7 +231,7 @@ mod tests {
                 maxtime: None,
                 constraint_tol: 1e-8,
                 vector_storage: None,
-                gradient_scaling: true,
+                scaling: Scaling::Variables,
             }
         );
         assert!((s.feasibility_threshold() - 1e-6).abs() < 1e-20);

@@ -1,13 +1,23 @@
-//! Gradient-based scaling of the objective and the rows SLSQP sees, as
-//! Ipopt's default `nlp_scaling_method`: each function is multiplied by
-//! `min(1, 100 / g)`, `g` its largest gradient entry over the free
-//! variables at the starting point (at least 1e-8).
+//! What SLSQP sees, scaled ([`crate::Scaling`]):
 //!
-//! SLSQP starts its quasi-Newton Hessian at the identity and meets every
-//! row to one absolute tolerance, so a badly scaled objective or row costs
-//! it iterations. The rows' tolerances are scaled with them, so a point is
-//! as feasible to SLSQP as before in the NLP's own units; the status and the
-//! reported objective and violation are always the unscaled NLP's.
+//! - **The functions.** The objective and each row are multiplied by
+//!   `min(1, 100 / g)`, `g` their largest gradient entry over the free
+//!   variables at the starting point (at least 1e-8), as Ipopt's default
+//!   `nlp_scaling_method`. SLSQP meets every row to one absolute tolerance,
+//!   so each row's tolerance is scaled with it: a point is as feasible to
+//!   SLSQP as before in the NLP's own units.
+//! - **The variables.** SLSQP starts its quasi-Newton Hessian at the
+//!   identity. A variable whose curvature in the scaled objective at the
+//!   start, `h` (the Hessian's diagonal, the multipliers at zero), is below
+//!   1 is divided by `1/√h` (to the nearest power of two, so that the
+//!   scaling is exact, and at most 1024), so that its curvature is about 1: the
+//!   identity then does not overestimate it, as it does for controls under
+//!   α_cc and α_ct, whose curvature is the interval length times α. Where
+//!   `h ≥ 1` the variable is left alone (shrinking those slowed α_qj, α_qv
+//!   on the arms; vendor-notes.md "SLSQP's scaling").
+//!
+//! The status, the objective, the violation and the observer's values are
+//! always the unscaled NLP's.
 
 use nlp::Nlp;
 
@@ -26,6 +36,8 @@ pub(crate) struct Scales {
     pub eq: Vec<f64>,
     /// One per row of NLopt's inequality m-constraint.
     pub ineq: Vec<f64>,
+    /// SLSQP's variable `j` is the free variable `j` divided by `vars[j]`.
+    pub vars: Vec<f64>,
 }
 
 fn factor(largest: f64) -> f64 {
@@ -43,6 +55,7 @@ impl Scales {
             objective: 1.0,
             eq: vec![1.0; data.eq_rows.len()],
             ineq: vec![1.0; data.ineq_rows.len()],
+            vars: vec![1.0; data.free.len()],
         }
     }
 
@@ -68,12 +81,13 @@ impl Scales {
                 .iter()
                 .map(|&(r, _)| factor(largest[r]))
                 .collect(),
+            vars: vec![1.0; data.free.len()],
         }
     }
 
-    /// The factors at the start of `nlp`, or every factor 1 where its
-    /// gradient or Jacobian cannot be evaluated there (the solve then
-    /// reports that failure itself).
+    /// The functions' factors at the start of `nlp`, or every factor 1
+    /// where its gradient or Jacobian cannot be evaluated there (the solve
+    /// then reports that failure itself).
     pub fn at_start(nlp: &dyn Nlp, data: &ProblemData) -> Scales {
         let mut grad = vec![0.0; data.n];
         let mut jac = vec![0.0; data.jacobian.len()];
@@ -88,6 +102,49 @@ impl Scales {
             Scales::none(data)
         }
     }
+
+    /// These factors and each free variable's: `1/√h` where the scaled
+    /// objective's Hessian diagonal `h` at the start is in `(0, 1)` (to
+    /// the nearest power of two, at most [`MAX_STRETCH`]), else 1. Every variable's is 1 where the
+    /// Hessian cannot be evaluated there or is not finite.
+    pub fn with_variables(mut self, nlp: &dyn Nlp, data: &ProblemData) -> Scales {
+        let diagonal = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            let structure = nlp.hessian_structure();
+            let mut values = vec![0.0; structure.len()];
+            nlp.hessian_values(&data.x0, 1.0, &vec![0.0; data.m], &mut values)
+                .ok()?;
+            let mut diag = vec![0.0; data.n];
+            for (&(r, c), &v) in structure.iter().zip(&values) {
+                if r == c && r < data.n {
+                    diag[r] += v;
+                }
+            }
+            diag.iter().all(|v| v.is_finite()).then_some(diag)
+        }));
+        if let Ok(Some(diag)) = diagonal {
+            self.vars = stretches(self.objective, &diag, &data.free);
+        }
+        self
+    }
+}
+
+/// The largest factor a variable is stretched by (2¹⁰).
+const MAX_STRETCH: f64 = 1024.0;
+
+/// Each free variable's factor from the objective's Hessian diagonal
+/// (all variables) and the objective's scale.
+fn stretches(objective: f64, diag: &[f64], free: &[usize]) -> Vec<f64> {
+    free.iter()
+        .map(|&i| {
+            let h = objective * diag[i];
+            if h > 0.0 && h < 1.0 {
+                // A power of two, so that scaling and unscaling are exact.
+                (1.0 / h.sqrt()).log2().round().exp2().min(MAX_STRETCH)
+            } else {
+                1.0
+            }
+        })
+        .collect()
 }
 
 #[cfg(test)]
@@ -128,12 +185,29 @@ mod tests {
         assert_eq!(s.eq, vec![1.0]);
         assert_eq!(s.ineq, vec![1e-8, 1e-8, 0.4]);
         assert_eq!(
+            Scales::from_gradients(&d, &[0.0; 3], &[0.0; 5]).vars,
+            vec![1.0; 2]
+        );
+        assert_eq!(
             Scales::none(&d),
             Scales {
                 objective: 1.0,
                 eq: vec![1.0],
-                ineq: vec![1.0; 3]
+                ineq: vec![1.0; 3],
+                vars: vec![1.0; 2],
             }
+        );
+    }
+
+    #[test]
+    fn flat_variables_are_stretched_to_unit_curvature_and_steep_ones_kept() {
+        // Curvatures (scaled by 0.5): 1e-4 → 1/√h = 100, to the nearest
+        // power of two 128; 1/64 → 8 exactly; 4 → kept; 0 and a negative
+        // one → kept; 2e-12 → capped at 1024; index 2 is fixed.
+        let diag = [2e-4, 1.0 / 32.0, 8.0, 123.0, 0.0, -1.0, 4e-12];
+        assert_eq!(
+            stretches(0.5, &diag, &[0, 1, 2, 4, 5, 6]),
+            vec![128.0, 8.0, 1.0, 1.0, 1.0, 1024.0]
         );
     }
 }

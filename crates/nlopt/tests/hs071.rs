@@ -51,8 +51,8 @@ fn hs071_reaches_the_known_optimum() {
     assert_eq!(problem.calls(Callback::Objective), s.iterations + 1);
     assert_eq!(
         problem.calls(Callback::Hessian),
-        0,
-        "SLSQP never asks for it"
+        1,
+        "SLSQP never asks for it; the variables' scaling asks once, at the start"
     );
     assert!(s.wall_time > 0.0 && s.callback_time > 0.0 && s.callback_time <= s.wall_time);
     assert!(s.clone().ensure_success().is_ok());
