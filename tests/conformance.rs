@@ -29,7 +29,10 @@ const GRID: GridOverride = GridOverride {
 /// What a known finding looks like.
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Finding {
-    /// The backend does not converge: its status is not a success.
+    /// The backend does not converge: its status is not a success. (No
+    /// listed finding is one since SLSQP sees the problem scaled; kept so
+    /// that a backend that stops converging is listed as such.)
+    #[allow(dead_code)]
     Fails,
     /// The backend converges to a different objective than the reference.
     OtherObjective,

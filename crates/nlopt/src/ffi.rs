@@ -308,7 +308,6 @@ enum Stage {
     Inequality,
 }
 
-/// What the trampolines reach through their data pointer.
 impl Scales {
     /// The free variables of SLSQP's point `y`.
     fn up(&self, y: &[f64]) -> Vec<f64> {
@@ -325,13 +324,14 @@ impl Scales {
     }
 }
 
+/// What the trampolines reach through their data pointer.
 struct Callbacks<'a> {
     nlp: &'a dyn Nlp,
     data: &'a ProblemData,
     observer: &'a mut dyn Observer,
-    /// The optimiser being run, for `nlopt_force_stop`.
-    /// The factors SLSQP's objective and rows are multiplied by.
+    /// The factors of SLSQP's objective, rows and variables.
     scales: &'a Scales,
+    /// The optimiser being run, for `nlopt_force_stop`.
     opt: NonNull<sys::nlopt_opt_s>,
     report_after: Stage,
     /// The full point (fixed variables at their values).

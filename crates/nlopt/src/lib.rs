@@ -41,10 +41,13 @@
 //! - The objective and each row are scaled by their gradients at the
 //!   start, as Ipopt's default `nlp_scaling_method` does (each multiplied
 //!   by `min(1, 100 / largest entry)`), and each row's tolerance with it,
-//!   so that feasibility means the same in the NLP's units (native option
-//!   `scaling` = `gradient`, the default, or `none`; see `scaling.rs`).
-//!   Everything reported (objective, violation, the observer's values) is
-//!   unscaled.
+//!   so that feasibility means the same in the NLP's units; each variable
+//!   whose curvature in the scaled objective at the start is below 1 is
+//!   stretched to curvature 1 (a power of two, at most 1024). Native option
+//!   `scaling` = `variables` (both, the default), `functions` or `none`
+//!   ([`Scaling`]; `scaling.rs`). Everything reported (objective,
+//!   violation, the observer's values) is unscaled, and the Hessian is
+//!   evaluated once, at the start, for the variables' factors.
 //! - A problem with more equality rows than free variables, or too big
 //!   (see [`estimate`]), is an `Err(SolveError::Problem)` before NLopt runs.
 //!
