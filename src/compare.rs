@@ -254,9 +254,11 @@ pub fn compare(runs: &[&Run], tol: &Tolerances) -> Option<Comparison> {
     })
 }
 
-/// A run's case: model, variant, criterion, N_t, N_k.
+/// A case: model, variant, criterion, N_t, N_k.
+type CaseKey = (String, Option<String>, String, usize, usize);
+
 /// The case a comparison compares: [`case_of`] its runs.
-fn case_of_comparison(c: &Comparison) -> (String, Option<String>, String, usize, usize) {
+fn case_of_comparison(c: &Comparison) -> CaseKey {
     (
         c.model.clone(),
         c.variant.clone(),
@@ -266,7 +268,8 @@ fn case_of_comparison(c: &Comparison) -> (String, Option<String>, String, usize,
     )
 }
 
-fn case_of(r: &Run) -> (String, Option<String>, String, usize, usize) {
+/// A run's case.
+fn case_of(r: &Run) -> CaseKey {
     (
         r.model.clone(),
         r.variant.clone(),

@@ -122,6 +122,7 @@ pub(crate) fn run(
         } else {
             Stage::Objective
         },
+        point: Vec::with_capacity(nf),
         x: data.x0.clone(),
         grad: vec![0.0; data.n],
         g: vec![0.0; data.m],
@@ -231,10 +232,11 @@ pub(crate) fn run(
     drop(opt);
     let wall_time = start.elapsed().as_secs_f64();
 
-    let y = scales.up(&y);
+    let mut x_free = Vec::new();
+    scales.up_into(&y, &mut x_free);
     Ok(RunOutput {
         code,
-        y,
+        y: x_free,
         opt_f: opt_f / scales.objective,
         errmsg,
         evaluations: callbacks.evaluations,
@@ -309,11 +311,6 @@ enum Stage {
 }
 
 impl Scales {
-    /// The free variables of SLSQP's point `y`.
-    fn up(&self, y: &[f64]) -> Vec<f64> {
-        y.iter().zip(&self.vars).map(|(v, d)| v * d).collect()
-    }
-
     /// The factors of one m-constraint's rows (none for the objective).
     fn of(&self, stage: Stage) -> &[f64] {
         match stage {
@@ -334,6 +331,9 @@ struct Callbacks<'a> {
     /// The optimiser being run, for `nlopt_force_stop`.
     opt: NonNull<sys::nlopt_opt_s>,
     report_after: Stage,
+    /// The free variables of the point being evaluated, unscaled (kept
+    /// between callbacks so that none allocates).
+    point: Vec<f64>,
     /// The full point (fixed variables at their values).
     x: Vec<f64>,
     /// The full gradient.
@@ -456,6 +456,11 @@ impl Callbacks<'_> {
             .jacobian_values(&self.x, &mut self.jac)
             .map_err(|e| failed("Jacobian", e))?;
         finite("Jacobian", &self.jac)?;
+        // Scaled once per point, in the sparse values; both m-constraints
+        // scatter them.
+        for (v, w) in self.jac.iter_mut().zip(&self.scales.entries) {
+            *v *= w;
+        }
         self.jac_at.copy_from_slice(y);
         self.jac_valid = true;
         Ok(())
@@ -557,8 +562,16 @@ extern "C" fn objective(n: c_uint, x: *const f64, gradient: *mut f64, data: *mut
         cb.fail(NULL_ARRAY.into());
         return f64::NAN;
     };
-    let y = cb.scales.up(y);
-    let y = &y[..];
+    let mut point = std::mem::take(&mut cb.point);
+    cb.scales.up_into(y, &mut point);
+    let f = evaluate_objective(cb, &point, gradient);
+    cb.point = point;
+    f
+}
+
+/// The body of [`objective`] at the unscaled free values `y`: the scaled
+/// objective (NaN after a failure), its gradient into `gradient`.
+fn evaluate_objective(cb: &mut Callbacks<'_>, y: &[f64], gradient: Option<&mut [f64]>) -> f64 {
     let mut f = cb.guarded("objective", |cb| {
         cb.data.expand_into(y, &mut cb.x);
         let f = cb
@@ -654,8 +667,22 @@ unsafe fn constraint_set(
         cb.fail(NULL_ARRAY.into());
         return;
     };
-    let y = cb.scales.up(y);
-    let y = &y[..];
+    let mut point = std::mem::take(&mut cb.point);
+    cb.scales.up_into(y, &mut point);
+    evaluate_rows(cb, stage, residual, fill, &point, result, gradient);
+    cb.point = point;
+}
+
+/// The body of [`constraint_set`] at the unscaled free values `y`.
+fn evaluate_rows(
+    cb: &mut Callbacks<'_>,
+    stage: Stage,
+    residual: fn(&ProblemData, &[f64], usize) -> f64,
+    fill: fn(&ProblemData, &[f64], &mut [f64]),
+    y: &[f64],
+    result: &mut [f64],
+    gradient: Option<&mut [f64]>,
+) {
     let ok = cb
         .guarded("constraints", |cb| {
             cb.ensure_g(y)?;
@@ -672,11 +699,6 @@ unsafe fn constraint_set(
                 .guarded("Jacobian", |cb| {
                     cb.ensure_jacobian(y)?;
                     fill(cb.data, &cb.jac, out);
-                    for (row, &scale) in out.chunks_exact_mut(nf).zip(cb.scales.of(stage)) {
-                        for (v, d) in row.iter_mut().zip(&cb.scales.vars) {
-                            *v *= scale * d;
-                        }
-                    }
                     Ok(())
                 })
                 .is_some(),

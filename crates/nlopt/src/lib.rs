@@ -265,13 +265,7 @@ impl Solver for Slsqp {
                 user_stopped: false,
             }
         } else {
-            let scales = match settings.scaling {
-                Scaling::None => scaling::Scales::none(&data),
-                Scaling::Functions => scaling::Scales::at_start(nlp, &data),
-                Scaling::Variables => {
-                    scaling::Scales::at_start(nlp, &data).with_variables(nlp, &data)
-                }
-            };
+            let scales = scaling::Scales::new(nlp, &data, settings.scaling);
             ffi::run(nlp, &data, &scales, &settings, observer)?
         };
 

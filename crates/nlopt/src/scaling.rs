@@ -22,13 +22,15 @@
 use nlp::Nlp;
 
 use crate::problem::ProblemData;
+use crate::Scaling;
 
 /// The largest gradient entry a scaled function keeps at the start.
 const MAX_GRADIENT: f64 = 100.0;
 /// The smallest factor.
 const MIN_SCALE: f64 = 1e-8;
 
-/// The factors SLSQP's functions are multiplied by.
+/// The factors SLSQP's functions and variables are multiplied by, with
+/// the products the callbacks use, computed once per solve.
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct Scales {
     pub objective: f64,
@@ -38,6 +40,10 @@ pub(crate) struct Scales {
     pub ineq: Vec<f64>,
     /// SLSQP's variable `j` is the free variable `j` divided by `vars[j]`.
     pub vars: Vec<f64>,
+    /// Each Jacobian entry's factor (its row's times its column's), in the
+    /// order of `data.jacobian`; in a fixed column, which SLSQP never sees,
+    /// its row's.
+    pub entries: Vec<f64>,
 }
 
 fn factor(largest: f64) -> f64 {
@@ -51,81 +57,110 @@ fn factor(largest: f64) -> f64 {
 impl Scales {
     /// Every factor 1.
     pub fn none(data: &ProblemData) -> Scales {
-        Scales {
-            objective: 1.0,
-            eq: vec![1.0; data.eq_rows.len()],
-            ineq: vec![1.0; data.ineq_rows.len()],
-            vars: vec![1.0; data.free.len()],
-        }
+        Scales::assemble(data, 1.0, &vec![1.0; data.m], vec![1.0; data.free.len()])
     }
 
-    /// The factors from the gradient `grad` (all variables) and the
-    /// Jacobian values `jac` (in the order of `data.jacobian`) at the start.
-    pub fn from_gradients(data: &ProblemData, grad: &[f64], jac: &[f64]) -> Scales {
-        let objective = factor(data.free.iter().fold(0.0f64, |a, &i| a.max(grad[i].abs())));
-        let mut free = vec![false; data.n];
-        for &i in &data.free {
-            free[i] = true;
+    /// The factors `scaling` asks for, from the NLP at its start. Where the
+    /// gradient, the Jacobian or the Hessian cannot be evaluated there (or
+    /// is not finite), the factors they would give are 1 (the solve then
+    /// reports a failure itself).
+    pub fn new(nlp: &dyn Nlp, data: &ProblemData, scaling: Scaling) -> Scales {
+        if scaling == Scaling::None {
+            return Scales::none(data);
         }
-        let mut largest = vec![0.0f64; data.m];
-        for (&(r, c), &v) in data.jacobian.iter().zip(jac) {
-            if free[c] {
-                largest[r] = largest[r].max(v.abs());
-            }
+        let (objective, rows) = gradient_and_jacobian(nlp, data)
+            .map(|(grad, jac)| function_factors(data, &grad, &jac))
+            .unwrap_or_else(|| (1.0, vec![1.0; data.m]));
+        let vars = match (scaling, hessian_diagonal(nlp, data)) {
+            (Scaling::Variables, Some(diag)) => stretches(objective, &diag, &data.free),
+            _ => vec![1.0; data.free.len()],
+        };
+        Scales::assemble(data, objective, &rows, vars)
+    }
+
+    /// The factors of NLopt's rows and of the Jacobian's entries from each
+    /// NLP row's (`rows`) and each free variable's (`vars`).
+    fn assemble(data: &ProblemData, objective: f64, rows: &[f64], vars: Vec<f64>) -> Scales {
+        let mut column = vec![1.0; data.n];
+        for (&i, &d) in data.free.iter().zip(&vars) {
+            column[i] = d;
         }
         Scales {
             objective,
-            eq: data.eq_rows.iter().map(|&r| factor(largest[r])).collect(),
-            ineq: data
-                .ineq_rows
+            eq: data.eq_rows.iter().map(|&r| rows[r]).collect(),
+            ineq: data.ineq_rows.iter().map(|&(r, _)| rows[r]).collect(),
+            entries: data
+                .jacobian
                 .iter()
-                .map(|&(r, _)| factor(largest[r]))
+                .map(|&(r, c)| rows[r] * column[c])
                 .collect(),
-            vars: vec![1.0; data.free.len()],
+            vars,
         }
     }
 
-    /// The functions' factors at the start of `nlp`, or every factor 1
-    /// where its gradient or Jacobian cannot be evaluated there (the solve
-    /// then reports that failure itself).
-    pub fn at_start(nlp: &dyn Nlp, data: &ProblemData) -> Scales {
-        let mut grad = vec![0.0; data.n];
-        let mut jac = vec![0.0; data.jacobian.len()];
-        let evaluated = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-            nlp.gradient(&data.x0, &mut grad).is_ok()
-                && nlp.jacobian_values(&data.x0, &mut jac).is_ok()
-        }))
-        .unwrap_or(false);
-        if evaluated && grad.iter().chain(&jac).all(|v| v.is_finite()) {
-            Scales::from_gradients(data, &grad, &jac)
-        } else {
-            Scales::none(data)
-        }
+    /// The free variables of SLSQP's point `y`, written into `x`.
+    pub fn up_into(&self, y: &[f64], x: &mut Vec<f64>) {
+        x.clear();
+        x.extend(y.iter().zip(&self.vars).map(|(v, d)| v * d));
     }
+}
 
-    /// These factors and each free variable's: `1/√h` where the scaled
-    /// objective's Hessian diagonal `h` at the start is in `(0, 1)` (to
-    /// the nearest power of two, at most [`MAX_STRETCH`]), else 1. Every variable's is 1 where the
-    /// Hessian cannot be evaluated there or is not finite.
-    pub fn with_variables(mut self, nlp: &dyn Nlp, data: &ProblemData) -> Scales {
-        let diagonal = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-            let structure = nlp.hessian_structure();
-            let mut values = vec![0.0; structure.len()];
-            nlp.hessian_values(&data.x0, 1.0, &vec![0.0; data.m], &mut values)
-                .ok()?;
-            let mut diag = vec![0.0; data.n];
-            for (&(r, c), &v) in structure.iter().zip(&values) {
-                if r == c && r < data.n {
-                    diag[r] += v;
-                }
+/// Runs `f` with panics caught: `None` for a panic, an `Err` or a
+/// non-finite value.
+fn finite_or_none(f: impl FnOnce() -> Option<Vec<f64>>) -> Option<Vec<f64>> {
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(f))
+        .ok()
+        .flatten()
+        .filter(|v| v.iter().all(|x| x.is_finite()))
+}
+
+/// The gradient (all variables) and the Jacobian's values at the start.
+fn gradient_and_jacobian(nlp: &dyn Nlp, data: &ProblemData) -> Option<(Vec<f64>, Vec<f64>)> {
+    let grad = finite_or_none(|| {
+        let mut g = vec![0.0; data.n];
+        nlp.gradient(&data.x0, &mut g).ok().map(|_| g)
+    })?;
+    let jac = finite_or_none(|| {
+        let mut v = vec![0.0; data.jacobian.len()];
+        nlp.jacobian_values(&data.x0, &mut v).ok().map(|_| v)
+    })?;
+    Some((grad, jac))
+}
+
+/// The objective's Hessian diagonal (all variables) at the start, the
+/// multipliers at zero.
+fn hessian_diagonal(nlp: &dyn Nlp, data: &ProblemData) -> Option<Vec<f64>> {
+    finite_or_none(|| {
+        let structure = nlp.hessian_structure();
+        let mut values = vec![0.0; structure.len()];
+        nlp.hessian_values(&data.x0, 1.0, &vec![0.0; data.m], &mut values)
+            .ok()?;
+        let mut diag = vec![0.0; data.n];
+        for (&(r, c), &v) in structure.iter().zip(&values) {
+            if r == c && r < data.n {
+                diag[r] += v;
             }
-            diag.iter().all(|v| v.is_finite()).then_some(diag)
-        }));
-        if let Ok(Some(diag)) = diagonal {
-            self.vars = stretches(self.objective, &diag, &data.free);
         }
-        self
+        Some(diag)
+    })
+}
+
+/// The objective's factor and each NLP row's, from the gradient `grad`
+/// (all variables) and the Jacobian values `jac` (in the order of
+/// `data.jacobian`), over the free variables.
+fn function_factors(data: &ProblemData, grad: &[f64], jac: &[f64]) -> (f64, Vec<f64>) {
+    let objective = factor(data.free.iter().fold(0.0f64, |a, &i| a.max(grad[i].abs())));
+    let mut free = vec![false; data.n];
+    for &i in &data.free {
+        free[i] = true;
     }
+    let mut largest = vec![0.0f64; data.m];
+    for (&(r, c), &v) in data.jacobian.iter().zip(jac) {
+        if free[c] {
+            largest[r] = largest[r].max(v.abs());
+        }
+    }
+    (objective, largest.into_iter().map(factor).collect())
 }
 
 /// The largest factor a variable is stretched by (2¹⁰).
@@ -180,14 +215,17 @@ mod tests {
         // The objective's largest free entry is 400 (the fixed x2's 1e6
         // does not count); row 0's is 50 (its fixed column's 1e9 does not
         // count); row 1's 1e12 is floored at 1e-8; row 2's largest is 250.
-        let s = Scales::from_gradients(&d, &[-400.0, 3.0, 1e6], &[50.0, 1e9, 1e12, 1.0, -250.0]);
-        assert_eq!(s.objective, 0.25);
+        let (objective, rows) =
+            function_factors(&d, &[-400.0, 3.0, 1e6], &[50.0, 1e9, 1e12, 1.0, -250.0]);
+        assert_eq!(objective, 0.25);
+        assert_eq!(rows, vec![1.0, 1e-8, 0.4]);
+        // NLopt's rows take their NLP row's factor (row 1 twice, as an
+        // upper and a lower side); each free entry its row's times its
+        // column's, a fixed column's entry its row's.
+        let s = Scales::assemble(&d, objective, &rows, vec![2.0, 4.0]);
         assert_eq!(s.eq, vec![1.0]);
         assert_eq!(s.ineq, vec![1e-8, 1e-8, 0.4]);
-        assert_eq!(
-            Scales::from_gradients(&d, &[0.0; 3], &[0.0; 5]).vars,
-            vec![1.0; 2]
-        );
+        assert_eq!(s.entries, vec![2.0, 1.0, 4e-8, 0.8, 1.6]);
         assert_eq!(
             Scales::none(&d),
             Scales {
@@ -195,6 +233,7 @@ mod tests {
                 eq: vec![1.0],
                 ineq: vec![1.0; 3],
                 vars: vec![1.0; 2],
+                entries: vec![1.0; 5],
             }
         );
     }
