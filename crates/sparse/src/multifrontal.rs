@@ -348,6 +348,8 @@ struct Work {
     local: Vec<usize>,
     front: Vec<f64>,
     rows: Vec<usize>,
+    /// The front's deferred contribution-block updates.
+    deferred: Deferred,
 }
 
 impl Work {
@@ -732,17 +734,22 @@ fn at(a: &[f64], f: usize, i: usize, j: usize) -> f64 {
     }
 }
 
-/// The largest `|a_it|` over the rows `from..f` other than `t` and `skip`.
+/// The largest `|a_it|` over the rows `from..f` other than `t` and `skip`
+/// (NaNs passed over). By comparison, not `f64::max`, whose NaN test took
+/// a sixth of the factorisations' samples (the consistent gait at
+/// N_t = 512); the result is the same.
 fn column_max(a: &[f64], f: usize, from: usize, t: usize, skip: usize) -> f64 {
     let mut g = 0.0f64;
     for i in from..t {
-        if i != skip {
-            g = g.max(a[t + i * f].abs());
+        let v = a[t + i * f].abs();
+        if i != skip && v > g {
+            g = v;
         }
     }
-    for i in t + 1..f {
-        if i != skip {
-            g = g.max(a[i + t * f].abs());
+    for (i, x) in a[t * f + t + 1..(t + 1) * f].iter().enumerate() {
+        let v = x.abs();
+        if i + t + 1 != skip && v > g {
+            g = v;
         }
     }
     g
@@ -850,57 +857,179 @@ fn swap(a: &mut [f64], f: usize, rows: &mut [usize], p: usize, q: usize) {
     }
 }
 
-/// Eliminates the 1×1 pivot at `k`: the trailing block loses `w wᵀ / d`
-/// and column `k` becomes `L`'s (`w / d`). (Updating only the fully summed
-/// columns at each pivot and the contribution block once, by all of the
-/// front's pivots together, was no faster on the consistent gait at
-/// N_t = 64, whose fronts are small: 1.31–1.45 s of factorisation in four
-/// runs against 1.17–1.61 s in four.)
-fn eliminate_one(a: &mut [f64], f: usize, k: usize) -> f64 {
+/// The updates of one front's contribution block, deferred until its
+/// pivots are all taken: for each pivot (in order), its column's entries
+/// in the block's rows before `L`'s division (`u`) and the multipliers of
+/// the block's columns (`s`, each `u_j / d`, or the two of a 2×2 pivot).
+/// Each block entry is then updated once, pivot after pivot in a
+/// register, instead of read and written back at every pivot; the
+/// operations and their order per entry are the right-looking ones, so
+/// the factor is the same to the bit.
+#[derive(Debug, Clone, Default)]
+struct Deferred {
+    /// The block's first row in the front.
+    from: usize,
+    /// Its order `m = f - from`.
+    m: usize,
+    /// `u` of every pivot, `m` entries each.
+    u: Vec<f64>,
+    /// `s` of every pivot, `m` entries each.
+    s: Vec<f64>,
+    /// Whether pivot `p` is the first of a 2×2 pair (the next one its
+    /// partner).
+    pair: Vec<bool>,
+    /// The pivot's column below it before `L`'s division (and its
+    /// partner's, for a 2×2 pivot).
+    column: Vec<f64>,
+    partner: Vec<f64>,
+}
+
+impl Deferred {
+    fn start(&mut self, from: usize, f: usize) {
+        self.from = from;
+        self.m = f - from;
+        self.u.clear();
+        self.s.clear();
+        self.pair.clear();
+    }
+
+    /// Applies every pivot's update to the block's lower triangle, in
+    /// chunks of 8, 4, 2 and 1 rows of a column held in registers (a
+    /// column's last rows one at a time took half the update's samples
+    /// where they were left to a loop of variable length).
+    fn apply(&self, a: &mut [f64], f: usize) {
+        let (from, m) = (self.from, self.m);
+        if m == 0 || self.pair.is_empty() {
+            return;
+        }
+        for jj in 0..m {
+            let col = &mut a[(from + jj) * f + from..(from + jj + 1) * f];
+            let mut i = jj;
+            while m - i >= 8 {
+                self.update::<8>(col, i, jj);
+                i += 8;
+            }
+            if m - i >= 4 {
+                self.update::<4>(col, i, jj);
+                i += 4;
+            }
+            if m - i >= 2 {
+                self.update::<2>(col, i, jj);
+                i += 2;
+            }
+            if m - i == 1 {
+                self.update::<1>(col, i, jj);
+            }
+        }
+    }
+
+    /// Rows `i..i + R` of the block's column `jj` (`col`), updated by
+    /// every pivot in order.
+    #[inline(always)]
+    fn update<const R: usize>(&self, col: &mut [f64], i: usize, jj: usize) {
+        let m = self.m;
+        let mut acc = [0.0f64; R];
+        acc.copy_from_slice(&col[i..i + R]);
+        let mut p = 0;
+        while p < self.pair.len() {
+            if self.pair[p] {
+                let (s1, s2) = (self.s[p * m + jj], self.s[(p + 1) * m + jj]);
+                if s1 != 0.0 || s2 != 0.0 {
+                    let u1 = &self.u[p * m + i..p * m + i + R];
+                    let u2 = &self.u[(p + 1) * m + i..(p + 1) * m + i + R];
+                    for r in 0..R {
+                        acc[r] -= u1[r] * s1 + u2[r] * s2;
+                    }
+                }
+                p += 2;
+            } else {
+                let sv = self.s[p * m + jj];
+                if sv != 0.0 {
+                    let u = &self.u[p * m + i..p * m + i + R];
+                    for r in 0..R {
+                        acc[r] -= u[r] * sv;
+                    }
+                }
+                p += 1;
+            }
+        }
+        col[i..i + R].copy_from_slice(&acc);
+    }
+}
+
+/// Eliminates the 1×1 pivot at `k`: column `k` becomes `L`'s (`w / d`),
+/// then the fully summed columns right of it lose `w wᵀ / d` now and the
+/// contribution block later ([`Deferred`]). The multipliers `w_j / d` are
+/// `L`'s new entries, all divided in one pass before the update: divided
+/// column by column inside it, each division's latency held the next
+/// column's update (13 % of the factorisation's samples on the compare
+/// after it, the consistent gait at N_t = 512).
+fn eliminate_one(a: &mut [f64], f: usize, k: usize, deferred: &mut Deferred) -> f64 {
     let d = a[k + k * f];
-    for j in k + 1..f {
-        let (left, right) = a.split_at_mut(j * f);
-        let w = &left[k * f..k * f + f];
-        let s = w[j] / d;
+    let nfs = deferred.from;
+    let (left, right) = a.split_at_mut((k + 1) * f);
+    let column = &mut left[k * f..];
+    let w = &mut deferred.column;
+    w.clear();
+    w.extend_from_slice(&column[k + 1..]);
+    for x in &mut column[k + 1..] {
+        *x /= d;
+    }
+    for j in k + 1..nfs {
+        let s = column[j];
         if s == 0.0 {
             continue;
         }
-        let col = &mut right[..f];
-        for i in j..f {
-            col[i] -= w[i] * s;
+        let col = &mut right[(j - k - 1) * f..(j - k) * f];
+        for (c, &x) in col[j..].iter_mut().zip(&w[j - k - 1..]) {
+            *c -= x * s;
         }
     }
-    for i in k + 1..f {
-        a[i + k * f] /= d;
-    }
+    deferred.u.extend_from_slice(&w[nfs - k - 1..]);
+    deferred.s.extend_from_slice(&column[nfs..]);
+    deferred.pair.push(false);
     d
 }
 
 /// Eliminates the 2×2 pivot at `k, k + 1` as [`eliminate_one`] does;
 /// returns its `(a, b, c)`.
-fn eliminate_two(a: &mut [f64], f: usize, k: usize) -> (f64, f64, f64) {
+fn eliminate_two(a: &mut [f64], f: usize, k: usize, deferred: &mut Deferred) -> (f64, f64, f64) {
     let (p, b, c) = (a[k + k * f], a[k + 1 + k * f], a[k + 1 + (k + 1) * f]);
     let det = p * c - b * b;
-    for j in k + 2..f {
-        let (left, right) = a.split_at_mut(j * f);
-        let w1 = &left[k * f..k * f + f];
-        let w2 = &left[(k + 1) * f..(k + 1) * f + f];
-        let s1 = (w1[j] * c - w2[j] * b) / det;
-        let s2 = (w2[j] * p - w1[j] * b) / det;
+    let nfs = deferred.from;
+    let (left, right) = a.split_at_mut((k + 2) * f);
+    let (first, second) = left[k * f..].split_at_mut(f);
+    let (w1, w2) = (&mut deferred.column, &mut deferred.partner);
+    w1.clear();
+    w1.extend_from_slice(&first[k + 2..]);
+    w2.clear();
+    w2.extend_from_slice(&second[k + 2..]);
+    for ((l1, l2), (&x1, &x2)) in first[k + 2..]
+        .iter_mut()
+        .zip(&mut second[k + 2..])
+        .zip(w1.iter().zip(w2.iter()))
+    {
+        *l1 = (x1 * c - x2 * b) / det;
+        *l2 = (x2 * p - x1 * b) / det;
+    }
+    first[k + 1] = 0.0;
+    for j in k + 2..nfs {
+        let (s1, s2) = (first[j], second[j]);
         if s1 == 0.0 && s2 == 0.0 {
             continue;
         }
-        let col = &mut right[..f];
-        for i in j..f {
-            col[i] -= w1[i] * s1 + w2[i] * s2;
+        let col = &mut right[(j - k - 2) * f..(j - k - 1) * f];
+        let at = j - k - 2;
+        for ((c, &x1), &x2) in col[j..].iter_mut().zip(&w1[at..]).zip(&w2[at..]) {
+            *c -= x1 * s1 + x2 * s2;
         }
     }
-    for i in k + 2..f {
-        let (w1, w2) = (a[i + k * f], a[i + (k + 1) * f]);
-        a[i + k * f] = (w1 * c - w2 * b) / det;
-        a[i + (k + 1) * f] = (w2 * p - w1 * b) / det;
-    }
-    a[k + 1 + k * f] = 0.0;
+    let at = nfs - k - 2;
+    deferred.u.extend_from_slice(&w1[at..]);
+    deferred.u.extend_from_slice(&w2[at..]);
+    deferred.s.extend_from_slice(&first[nfs..]);
+    deferred.s.extend_from_slice(&second[nfs..]);
+    deferred.pair.extend([true, false]);
     (p, b, c)
 }
 
@@ -932,11 +1061,29 @@ impl MultifrontalLdl {
         self.lower_values.clear();
         self.lower_values
             .extend(self.lower_source.iter().map(|&p| values[p]));
+        // The largest entry of each row and column: a column's own in a
+        // register, the rows' by comparison (`f64::max`'s NaN test took a
+        // tenth of the factorisations' time on the consistent gait at
+        // N_t = 512; a NaN is passed over either way, and a maximum does not
+        // depend on the order it is taken in).
+        let big = &mut self.big;
         for j in 0..n {
-            for q in self.lower_start[j]..self.lower_start[j + 1] {
-                let (i, v) = (self.lower_rows[q], self.lower_values[q].abs());
-                self.big[i] = self.big[i].max(v);
-                self.big[j] = self.big[j].max(v);
+            let (from, to) = (self.lower_start[j], self.lower_start[j + 1]);
+            let mut column = 0.0f64;
+            for (&i, v) in self.lower_rows[from..to]
+                .iter()
+                .zip(&self.lower_values[from..to])
+            {
+                let v = v.abs();
+                if v > big[i] {
+                    big[i] = v;
+                }
+                if v > column {
+                    column = v;
+                }
+            }
+            if column > big[j] {
+                big[j] = column;
             }
         }
         for (s, &b) in self.scale.iter_mut().zip(&self.big) {
@@ -948,8 +1095,12 @@ impl MultifrontalLdl {
         }
         for j in 0..n {
             let sj = self.scale[j];
-            for q in self.lower_start[j]..self.lower_start[j + 1] {
-                self.lower_values[q] *= self.scale[self.lower_rows[q]] * sj;
+            let (from, to) = (self.lower_start[j], self.lower_start[j + 1]);
+            for (v, &i) in self.lower_values[from..to]
+                .iter_mut()
+                .zip(&self.lower_rows[from..to])
+            {
+                *v *= self.scale[i] * sj;
             }
         }
     }
@@ -1068,7 +1219,8 @@ fn factor_range(
         let nfs = assemble(mx, s, contributions, base, w);
         let f = w.rows.len();
         let root = mx.sn.root[s];
-        let (a, rows) = (&mut w.front, &mut w.rows);
+        let (a, rows, deferred) = (&mut w.front, &mut w.rows, &mut w.deferred);
+        deferred.start(nfs, f);
         let fr = &mut fronts[s - base];
         fr.d.clear();
         fr.off.clear();
@@ -1086,7 +1238,7 @@ fn factor_range(
                 Pivot::One(t) => {
                     hint = t + 1;
                     swap(a, f, rows, k, t);
-                    let d = eliminate_one(a, f, k);
+                    let d = eliminate_one(a, f, k, deferred);
                     if !d.is_finite() {
                         return Err(FactorError::Singular(rows[k]));
                     }
@@ -1100,7 +1252,7 @@ fn factor_range(
                     swap(a, f, rows, k, t);
                     let r = if r == k { t } else { r };
                     swap(a, f, rows, k + 1, r);
-                    let (p, b, c) = eliminate_two(a, f, k);
+                    let (p, b, c) = eliminate_two(a, f, k, deferred);
                     // The eigenvalues' signs from the determinant, the
                     // smaller one as det / larger (no cancellation).
                     let (mean, half) = ((p + c) / 2.0, ((p - c) / 2.0).hypot(b));
@@ -1121,6 +1273,7 @@ fn factor_range(
                 }
             }
         }
+        deferred.apply(a, f);
         for &g in rows.iter() {
             w.map[g] = NONE;
         }
@@ -1241,6 +1394,98 @@ impl Factor for MultifrontalLdl {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The right-looking elimination of a 1×1 (`two` false) or 2×2 pivot
+    /// at `k` over the whole front, as it was before the contribution
+    /// block's updates were deferred.
+    fn right_looking(a: &mut [f64], f: usize, k: usize, two: bool) {
+        if two {
+            let (p, b, c) = (a[k + k * f], a[k + 1 + k * f], a[k + 1 + (k + 1) * f]);
+            let det = p * c - b * b;
+            for j in k + 2..f {
+                let s1 = (a[j + k * f] * c - a[j + (k + 1) * f] * b) / det;
+                let s2 = (a[j + (k + 1) * f] * p - a[j + k * f] * b) / det;
+                if s1 == 0.0 && s2 == 0.0 {
+                    continue;
+                }
+                for i in j..f {
+                    a[i + j * f] -= a[i + k * f] * s1 + a[i + (k + 1) * f] * s2;
+                }
+            }
+            for i in k + 2..f {
+                let (w1, w2) = (a[i + k * f], a[i + (k + 1) * f]);
+                a[i + k * f] = (w1 * c - w2 * b) / det;
+                a[i + (k + 1) * f] = (w2 * p - w1 * b) / det;
+            }
+            a[k + 1 + k * f] = 0.0;
+        } else {
+            let d = a[k + k * f];
+            for j in k + 1..f {
+                let s = a[j + k * f] / d;
+                if s == 0.0 {
+                    continue;
+                }
+                for i in j..f {
+                    a[i + j * f] -= a[i + k * f] * s;
+                }
+            }
+            for i in k + 1..f {
+                a[i + k * f] /= d;
+            }
+        }
+    }
+
+    #[test]
+    fn deferred_block_updates_are_the_right_looking_ones_to_the_bit() {
+        let mut seed = 0x2545_F491_4F6C_DD1Du64;
+        let mut next = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        // Fronts of every length class of the block's chunks (8, 4, 2, 1
+        // rows), pivots 1×1 and 2×2 mixed, some multipliers exactly zero.
+        for (f, nfs, twos) in [
+            (23, 7, vec![1, 4]),
+            (9, 9, vec![0]),
+            (31, 12, vec![]),
+            (6, 2, vec![0]),
+        ] {
+            let mut a = vec![0.0; f * f];
+            for j in 0..f {
+                for i in j..f {
+                    a[i + j * f] = if (i + 3 * j) % 7 == 0 { 0.0 } else { next() };
+                }
+                a[j + j * f] += 4.0;
+            }
+            let mut expected = a.clone();
+            let mut deferred = Deferred::default();
+            deferred.start(nfs, f);
+            let mut k = 0;
+            while k < nfs {
+                let two = twos.contains(&k) && k + 1 < nfs;
+                right_looking(&mut expected, f, k, two);
+                if two {
+                    eliminate_two(&mut a, f, k, &mut deferred);
+                    k += 2;
+                } else {
+                    eliminate_one(&mut a, f, k, &mut deferred);
+                    k += 1;
+                }
+            }
+            deferred.apply(&mut a, f);
+            for j in 0..f {
+                for i in j..f {
+                    assert_eq!(
+                        a[i + j * f].to_bits(),
+                        expected[i + j * f].to_bits(),
+                        "front {f}, {nfs} pivots: entry ({i}, {j})"
+                    );
+                }
+            }
+        }
+    }
 
     #[test]
     fn postorder_lists_children_before_parents() {
