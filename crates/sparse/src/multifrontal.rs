@@ -761,21 +761,9 @@ fn column_max(a: &[f64], f: usize, from: usize, t: usize, skip: usize) -> f64 {
 /// Candidates are tried from `hint` on, then from `k`: the columns before
 /// the last accepted pivot failed at the last step, and trying them first
 /// again at every step made the search quadratic in the front's order.
-///
-/// A candidate's rows in the contribution block are brought up to date
-/// first ([`Deferred::catch_up`]).
-fn choose(
-    a: &mut [f64],
-    f: usize,
-    k: usize,
-    nfs: usize,
-    u: f64,
-    hint: usize,
-    deferred: &mut Deferred,
-) -> Option<Pivot> {
+fn choose(a: &[f64], f: usize, k: usize, nfs: usize, u: f64, hint: usize) -> Option<Pivot> {
     let hint = hint.clamp(k, nfs);
     for t in (hint..nfs).chain(k..hint) {
-        deferred.catch_up(a, f, t);
         let att = a[t + t * f];
         let gamma = column_max(a, f, k, t, NONE);
         if att != 0.0 && att.abs() >= u * gamma {
@@ -795,7 +783,6 @@ fn choose(
         if r == NONE {
             continue;
         }
-        deferred.catch_up(a, f, r);
         let arr = a[r + r * f];
         let det = att * arr - art * art;
         let (gt, gr) = (column_max(a, f, k, t, r), column_max(a, f, k, r, t));
@@ -814,17 +801,7 @@ fn choose(
 /// 1×1 pivot with the largest ratio `|a_tt| / γ_t` (the least growth), or
 /// where every diagonal is zero any 2×2 block with a non-zero determinant.
 /// Growth at a root is then bounded only by that ratio.
-fn fallback(
-    a: &mut [f64],
-    f: usize,
-    k: usize,
-    nfs: usize,
-    deferred: &mut Deferred,
-) -> Option<Pivot> {
-    for t in k..nfs {
-        deferred.catch_up(a, f, t);
-    }
-    let a = &*a;
+fn fallback(a: &[f64], f: usize, k: usize, nfs: usize) -> Option<Pivot> {
     let ratio = |t: usize| a[t + t * f].abs() / column_max(a, f, k, t, NONE).max(f64::MIN_POSITIVE);
     let best = (k..nfs).max_by(|&i, &j| ratio(i).total_cmp(&ratio(j)))?;
     if a[best + best * f] != 0.0 && a[best + best * f].is_finite() {
@@ -880,26 +857,17 @@ fn swap(a: &mut [f64], f: usize, rows: &mut [usize], p: usize, q: usize) {
     }
 }
 
-/// The updates of one front's rows below its fully summed ones, deferred:
-/// for each pivot (in order), its column's entries in those rows before
-/// `L`'s division (`u`) and the multipliers of the contribution block's
-/// columns (`s`, each `u_j / d`, or the two of a 2×2 pivot).
-///
-/// - The contribution block is updated in one pass after the front's last
-///   pivot ([`Deferred::finish`]).
-/// - A fully summed column's rows there are brought up to date only when
-///   the pivot search reads them ([`Deferred::catch_up`]), with the
-///   pivots taken since it last was; its multipliers are `L`'s entries in
-///   its row.
-///
-/// Either way each entry is updated by every pivot in turn in a register
-/// (chunks of 8, 4, 2 and 1 rows) instead of read and written back at
-/// every pivot; the operations and their order per entry are the
-/// right-looking ones, so the factor is the same to the bit.
+/// The updates of one front's contribution block, deferred until its
+/// pivots are all taken: for each pivot (in order), its column's entries
+/// in the block's rows before `L`'s division (`u`) and the multipliers of
+/// the block's columns (`s`, each `u_j / d`, or the two of a 2×2 pivot).
+/// Each block entry is then updated once, pivot after pivot in a
+/// register, instead of read and written back at every pivot; the
+/// operations and their order per entry are the right-looking ones, so
+/// the factor is the same to the bit.
 #[derive(Debug, Clone, Default)]
 struct Deferred {
-    /// The block's first row in the front (the number of fully summed
-    /// rows).
+    /// The block's first row in the front.
     from: usize,
     /// Its order `m = f - from`.
     m: usize,
@@ -910,134 +878,82 @@ struct Deferred {
     /// Whether pivot `p` is the first of a 2×2 pair (the next one its
     /// partner).
     pair: Vec<bool>,
-    /// For each fully summed column, the pivots its rows in the block
-    /// have been updated by (a prefix of `pair`'s).
-    applied: Vec<usize>,
     /// The pivot's column below it before `L`'s division (and its
     /// partner's, for a 2×2 pivot).
     column: Vec<f64>,
     partner: Vec<f64>,
-    /// A caught-up column's multipliers.
-    mult: Vec<f64>,
-}
-
-/// Rows `i..i + R` of a column (`col`, from the block's first row),
-/// updated by pivots `first..` in order, pivot `p`'s multiplier for this
-/// column `s(p)`.
-#[inline(always)]
-fn update_rows<const R: usize>(
-    col: &mut [f64],
-    i: usize,
-    u: &[f64],
-    m: usize,
-    pair: &[bool],
-    first: usize,
-    s: impl Fn(usize) -> f64,
-) {
-    let mut acc = [0.0f64; R];
-    acc.copy_from_slice(&col[i..i + R]);
-    let mut p = first;
-    while p < pair.len() {
-        if pair[p] {
-            let (s1, s2) = (s(p), s(p + 1));
-            if s1 != 0.0 || s2 != 0.0 {
-                let u1 = &u[p * m + i..p * m + i + R];
-                let u2 = &u[(p + 1) * m + i..(p + 1) * m + i + R];
-                for r in 0..R {
-                    acc[r] -= u1[r] * s1 + u2[r] * s2;
-                }
-            }
-            p += 2;
-        } else {
-            let sv = s(p);
-            if sv != 0.0 {
-                let up = &u[p * m + i..p * m + i + R];
-                for r in 0..R {
-                    acc[r] -= up[r] * sv;
-                }
-            }
-            p += 1;
-        }
-    }
-    col[i..i + R].copy_from_slice(&acc);
-}
-
-/// Rows `i..` of a column of `m` rows (`col`), as [`update_rows`] in
-/// chunks of 8, 4, 2 and 1 (the last rows left to a loop of variable
-/// length took half the block update's samples).
-#[inline(always)]
-fn update_column(
-    col: &mut [f64],
-    mut i: usize,
-    u: &[f64],
-    m: usize,
-    pair: &[bool],
-    first: usize,
-    s: impl Fn(usize) -> f64 + Copy,
-) {
-    while m - i >= 8 {
-        update_rows::<8>(col, i, u, m, pair, first, s);
-        i += 8;
-    }
-    if m - i >= 4 {
-        update_rows::<4>(col, i, u, m, pair, first, s);
-        i += 4;
-    }
-    if m - i >= 2 {
-        update_rows::<2>(col, i, u, m, pair, first, s);
-        i += 2;
-    }
-    if m - i == 1 {
-        update_rows::<1>(col, i, u, m, pair, first, s);
-    }
 }
 
 impl Deferred {
-    /// A front of order `f` whose first `from` rows are fully summed.
     fn start(&mut self, from: usize, f: usize) {
         self.from = from;
         self.m = f - from;
         self.u.clear();
         self.s.clear();
         self.pair.clear();
-        self.applied.clear();
-        self.applied.resize(from, 0);
     }
 
-    /// Brings fully summed column `t`'s rows in the block up to date.
-    fn catch_up(&mut self, a: &mut [f64], f: usize, t: usize) {
-        let (from, m, first) = (self.from, self.m, self.applied[t]);
-        let pivots = self.pair.len();
-        self.applied[t] = pivots;
-        if m == 0 || first == pivots {
-            return;
-        }
-        // Pivot `p` is the front's column `p`; its multiplier for column
-        // `t` is `L`'s entry in row `t` (rows swapped with their columns
-        // since).
-        self.mult.clear();
-        self.mult.extend((first..pivots).map(|p| a[t + p * f]));
-        let mult = &self.mult;
-        let col = &mut a[t * f + from..(t + 1) * f];
-        update_column(col, 0, &self.u, m, &self.pair, first, |p| mult[p - first]);
-    }
-
-    /// After the front's last pivot (`k` taken): the fully summed columns
-    /// not taken (delayed) and the contribution block get every pivot's
-    /// update.
-    fn finish(&mut self, a: &mut [f64], f: usize, k: usize) {
-        for t in k..self.from {
-            self.catch_up(a, f, t);
-        }
+    /// Applies every pivot's update to the block's lower triangle, in
+    /// chunks of 8, 4, 2 and 1 rows of a column held in registers (a
+    /// column's last rows one at a time took half the update's samples
+    /// where they were left to a loop of variable length).
+    fn apply(&self, a: &mut [f64], f: usize) {
         let (from, m) = (self.from, self.m);
         if m == 0 || self.pair.is_empty() {
             return;
         }
         for jj in 0..m {
             let col = &mut a[(from + jj) * f + from..(from + jj + 1) * f];
-            let s = &self.s;
-            update_column(col, jj, &self.u, m, &self.pair, 0, |p| s[p * m + jj]);
+            let mut i = jj;
+            while m - i >= 8 {
+                self.update::<8>(col, i, jj);
+                i += 8;
+            }
+            if m - i >= 4 {
+                self.update::<4>(col, i, jj);
+                i += 4;
+            }
+            if m - i >= 2 {
+                self.update::<2>(col, i, jj);
+                i += 2;
+            }
+            if m - i == 1 {
+                self.update::<1>(col, i, jj);
+            }
         }
+    }
+
+    /// Rows `i..i + R` of the block's column `jj` (`col`), updated by
+    /// every pivot in order.
+    #[inline(always)]
+    fn update<const R: usize>(&self, col: &mut [f64], i: usize, jj: usize) {
+        let m = self.m;
+        let mut acc = [0.0f64; R];
+        acc.copy_from_slice(&col[i..i + R]);
+        let mut p = 0;
+        while p < self.pair.len() {
+            if self.pair[p] {
+                let (s1, s2) = (self.s[p * m + jj], self.s[(p + 1) * m + jj]);
+                if s1 != 0.0 || s2 != 0.0 {
+                    let u1 = &self.u[p * m + i..p * m + i + R];
+                    let u2 = &self.u[(p + 1) * m + i..(p + 1) * m + i + R];
+                    for r in 0..R {
+                        acc[r] -= u1[r] * s1 + u2[r] * s2;
+                    }
+                }
+                p += 2;
+            } else {
+                let sv = self.s[p * m + jj];
+                if sv != 0.0 {
+                    let u = &self.u[p * m + i..p * m + i + R];
+                    for r in 0..R {
+                        acc[r] -= u[r] * sv;
+                    }
+                }
+                p += 1;
+            }
+        }
+        col[i..i + R].copy_from_slice(&acc);
     }
 }
 
@@ -1065,7 +981,7 @@ fn eliminate_one(a: &mut [f64], f: usize, k: usize, deferred: &mut Deferred) -> 
             continue;
         }
         let col = &mut right[(j - k - 1) * f..(j - k) * f];
-        for (c, &x) in col[j..nfs].iter_mut().zip(&w[j - k - 1..]) {
+        for (c, &x) in col[j..].iter_mut().zip(&w[j - k - 1..]) {
             *c -= x * s;
         }
     }
@@ -1104,7 +1020,7 @@ fn eliminate_two(a: &mut [f64], f: usize, k: usize, deferred: &mut Deferred) -> 
         }
         let col = &mut right[(j - k - 2) * f..(j - k - 1) * f];
         let at = j - k - 2;
-        for ((c, &x1), &x2) in col[j..nfs].iter_mut().zip(&w1[at..]).zip(&w2[at..]) {
+        for ((c, &x1), &x2) in col[j..].iter_mut().zip(&w1[at..]).zip(&w2[at..]) {
             *c -= x1 * s1 + x2 * s2;
         }
     }
@@ -1310,9 +1226,9 @@ fn factor_range(
         fr.off.clear();
         let (mut k, mut hint) = (0, 0);
         while k < nfs {
-            let pivot = match choose(a, f, k, nfs, u, hint, deferred) {
+            let pivot = match choose(a, f, k, nfs, u, hint) {
                 Some(p) => p,
-                None if root => match fallback(a, f, k, nfs, deferred) {
+                None if root => match fallback(a, f, k, nfs) {
                     Some(p) => p,
                     None => return Err(FactorError::Singular(rows[k])),
                 },
@@ -1322,7 +1238,6 @@ fn factor_range(
                 Pivot::One(t) => {
                     hint = t + 1;
                     swap(a, f, rows, k, t);
-                    deferred.applied.swap(k, t);
                     let d = eliminate_one(a, f, k, deferred);
                     if !d.is_finite() {
                         return Err(FactorError::Singular(rows[k]));
@@ -1335,10 +1250,8 @@ fn factor_range(
                 Pivot::Two(t, r) => {
                     hint = t.max(r) + 1;
                     swap(a, f, rows, k, t);
-                    deferred.applied.swap(k, t);
                     let r = if r == k { t } else { r };
                     swap(a, f, rows, k + 1, r);
-                    deferred.applied.swap(k + 1, r);
                     let (p, b, c) = eliminate_two(a, f, k, deferred);
                     // The eigenvalues' signs from the determinant, the
                     // smaller one as det / larger (no cancellation).
@@ -1360,7 +1273,7 @@ fn factor_range(
                 }
             }
         }
-        deferred.finish(a, f, k);
+        deferred.apply(a, f);
         for &g in rows.iter() {
             w.map[g] = NONE;
         }
@@ -1534,8 +1447,7 @@ mod tests {
         // Fronts of every length class of the block's chunks (8, 4, 2, 1
         // rows), pivots 1×1 and 2×2 mixed, some multipliers exactly zero.
         // The pivots taken stop short of the fully summed rows in two
-        // fronts (delayed pivots, whose rows below must be brought up to
-        // date too).
+        // fronts (delayed pivots).
         for (f, nfs, taken, twos) in [
             (23, 7, 7, vec![1, 4]),
             (9, 9, 9, vec![0]),
@@ -1558,12 +1470,6 @@ mod tests {
             while k < taken {
                 let two = twos.contains(&k) && k + 1 < taken;
                 right_looking(&mut expected, f, k, two);
-                // As the pivot search would: the pivots' rows in the block
-                // up to date first.
-                deferred.catch_up(&mut a, f, k);
-                if two {
-                    deferred.catch_up(&mut a, f, k + 1);
-                }
                 if two {
                     eliminate_two(&mut a, f, k, &mut deferred);
                     k += 2;
@@ -1572,7 +1478,7 @@ mod tests {
                     k += 1;
                 }
             }
-            deferred.finish(&mut a, f, k);
+            deferred.apply(&mut a, f);
             for j in 0..f {
                 for i in j..f {
                     assert_eq!(
