@@ -9,7 +9,9 @@
 
 mod cross_check;
 
-pub use cross_check::{cross_check, cross_check_plan, cross_check_words, CrossCheck};
+pub use cross_check::{
+    cross_check, cross_check_plan, cross_check_words, tightened_tolerance, CrossCheck, TIGHTENED,
+};
 
 use crate::run::Run;
 use serde::Serialize;
@@ -354,9 +356,13 @@ pub fn text_report(cs: &[Comparison], tol: &Tolerances) -> String {
                         ..
                     },
                 ) => {
+                    let at = x
+                        .tolerance
+                        .map(|t| format!(" at tolerance {t:.0e}"))
+                        .unwrap_or_default();
                     let _ = writeln!(
                         out,
-                        "      cross-check: {} from {}'s solution: {} {f:.8e} in {} it ({:.2} s), rel objective diff {rel:.2e}, max |dq| {dq:.2e}, max |dqdot| {dqdot:.2e}: {}\n      ({})",
+                        "      cross-check: {} from {}'s solution{at}: {} {f:.8e} in {} it ({:.2} s), rel objective diff {rel:.2e}, max |dq| {dq:.2e}, max |dqdot| {dqdot:.2e}: {}\n      ({})",
                         x.backend, x.from, x.status, x.iterations, x.wall_s, x.verdict, x.reading
                     );
                 }

@@ -802,8 +802,13 @@ fn compare(
             &kept,
             |k| &k.2.run,
             &tol,
-            |worse, better| {
+            |(_, backend, _)| optcon::compare::tightened_tolerance(*backend, &options),
+            |worse, better, tolerance| {
                 let ((_, backend, _), (criterion, _, from)) = (worse, better);
+                let mut options = options.clone();
+                if tolerance.is_some() {
+                    options.tolerance = tolerance;
+                }
                 let case = Case {
                     model: &file,
                     variant: None,
@@ -811,16 +816,19 @@ fn compare(
                     backend: *backend,
                     grid,
                     starts: 1,
-                    options: options.clone(),
+                    options,
                     progress,
                     force,
                 };
                 let again =
                     optcon::solve_case_from(&case, Some(from)).map_err(|e| e.to_string())?;
                 println!(
-                    "{}  (cross-check, from {}'s solution)",
+                    "{}  (cross-check, from {}'s solution{})",
                     optcon::tables::solve_line(&again.run),
-                    from.run.backend
+                    from.run.backend,
+                    tolerance
+                        .map(|t| format!(", tolerance {t:.0e}"))
+                        .unwrap_or_default()
                 );
                 Ok(again.run)
             },

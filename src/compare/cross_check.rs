@@ -16,6 +16,14 @@ use serde::Serialize;
 /// neither backend is in error. Where it leaves the point or fails, the
 /// disagreement is one to look into: their convergence tests or constraint
 /// tolerances part there.
+///
+/// Where it leaves the point and stops higher, and its tolerance is one on
+/// the KKT error, it is solved once more from the same point with that
+/// tolerance a hundred times smaller ([`TIGHTENED`]): converging to the
+/// better point then says its default test stopped early there (Ipopt on
+/// the muscle arm's α_ct stops 6e-6 above the SQP's and SLSQP's optimum at
+/// its default 1e-8, and from either of their solutions too; at 1e-10 it
+/// reaches it).
 #[derive(Debug, Clone, Serialize)]
 pub struct CrossCheck {
     /// The backend solved again.
@@ -44,6 +52,22 @@ pub struct CrossCheck {
     pub verdict: String,
     /// What that says, in words.
     pub reading: String,
+    /// The tolerance of the solve reported, where it was tightened
+    /// ([`TIGHTENED`]); `None`: the case's own.
+    pub tolerance: Option<f64>,
+}
+
+/// How much smaller the tolerance of a cross-check's second solve is than
+/// the case's (see [`CrossCheck`]).
+pub const TIGHTENED: f64 = 1e-2;
+
+/// The tolerance of a cross-check's second solve with `backend` under
+/// `options`: theirs (or the backend's default) times [`TIGHTENED`], where
+/// the backend's tolerance is one on the KKT error; `None` otherwise, or
+/// where the backend is not available.
+pub fn tightened_tolerance(backend: crate::Backend, options: &nlp::Options) -> Option<f64> {
+    let default = backend.solver().ok()?.capabilities().kkt_tolerance?;
+    Some(options.tolerance.unwrap_or(default) * TIGHTENED)
 }
 
 impl CrossCheck {
@@ -62,6 +86,7 @@ impl CrossCheck {
             max_dqdot: None,
             verdict: "failed".into(),
             reading: format!("{backend} could not be solved from {from}'s solution: {why}"),
+            tolerance: None,
         }
     }
 
@@ -119,6 +144,38 @@ impl CrossCheck {
             max_dqdot: Some(dqdot),
             verdict: verdict.to_string(),
             reading,
+            tolerance: None,
+        }
+    }
+
+    /// This cross-check solved again at `tolerance` (`tight`), against the
+    /// first one (`self`): the tight one, saying so, where it agrees;
+    /// otherwise the first, with the tight one's outcome added.
+    fn tightened(self, tight: CrossCheck, tolerance: f64) -> CrossCheck {
+        let first_rel = self.objective_rel_diff.unwrap_or(f64::NAN);
+        if tight.verdict == "agree" {
+            CrossCheck {
+                reading: format!(
+                    "{b} converges within the tolerances of {f}'s solution in {} iterations with its tolerance at {tolerance:.0e} (from there it first stopped {first_rel:.1e} higher): its convergence test at the case's tolerance stopped early",
+                    tight.iterations,
+                    b = tight.backend,
+                    f = tight.from,
+                ),
+                tolerance: Some(tolerance),
+                ..tight
+            }
+        } else {
+            let outcome = match tight.objective_rel_diff {
+                Some(rel) => format!("{} ({rel:.1e} from it)", tight.verdict),
+                None => tight.verdict.clone(),
+            };
+            CrossCheck {
+                reading: format!(
+                    "{}; with its tolerance at {tolerance:.0e}: {outcome}",
+                    self.reading
+                ),
+                ..self
+            }
         }
     }
 }
@@ -156,15 +213,20 @@ pub fn cross_check_plan(cs: &[Comparison]) -> Vec<(usize, usize, String, String)
 }
 
 /// Runs the cross-checks of [`cross_check_plan`] on `cs`, whose solves are
-/// `solves` (each with its run, `run_of`): `solve(worse, better)` solves
-/// the case of `worse` again with its backend from `better`'s solution, or
-/// says why it could not.
+/// `solves` (each with its run, `run_of`): `solve(worse, better, tolerance)`
+/// solves the case of `worse` again with its backend from `better`'s
+/// solution (at `tolerance` where given, else the case's own), or says why
+/// it could not; `tightened(worse)` is the tolerance of a second solve
+/// where the first stopped higher (the case's tolerance times
+/// [`TIGHTENED`]), `None` where the backend's tolerance is no KKT
+/// tolerance.
 pub fn cross_check<S>(
     cs: &mut [Comparison],
     solves: &[S],
     run_of: impl Fn(&S) -> &Run,
     tol: &Tolerances,
-    mut solve: impl FnMut(&S, &S) -> Result<Run, String>,
+    tightened: impl Fn(&S) -> Option<f64>,
+    mut solve: impl FnMut(&S, &S, Option<f64>) -> Result<Run, String>,
 ) {
     for (k, j, worse, better) in cross_check_plan(cs) {
         let case = case_of_comparison(&cs[k]);
@@ -176,8 +238,31 @@ pub fn cross_check<S>(
         };
         let first = cs[k].pairs[j].verdict.clone();
         let check = match (find(&worse), find(&better)) {
-            (Some(w), Some(b)) => match solve(w, b) {
-                Ok(again) => CrossCheck::new(run_of(b), &again, &first, tol),
+            (Some(w), Some(b)) => match solve(w, b, None) {
+                Ok(again) => {
+                    let from = run_of(b);
+                    let check = CrossCheck::new(from, &again, &first, tol);
+                    // It left the better point and stopped higher.
+                    let higher = check.verdict == "disagree"
+                        && again.objective > from.objective
+                        && check.objective_rel_diff.is_some_and(|r| r > tol.objective);
+                    match tightened(w) {
+                        Some(t) if higher => match solve(w, b, Some(t)) {
+                            Ok(tight) => {
+                                let tight = CrossCheck::new(run_of(b), &tight, &first, tol);
+                                check.tightened(tight, t)
+                            }
+                            Err(why) => CrossCheck {
+                                reading: format!(
+                                    "{}; with its tolerance at {t:.0e} it could not run: {why}",
+                                    check.reading
+                                ),
+                                ..check
+                            },
+                        },
+                        _ => check,
+                    }
+                }
                 Err(why) => CrossCheck::not_run(&better, &worse, &why),
             },
             _ => CrossCheck::not_run(&better, &worse, "its runs are not among those given"),
@@ -190,8 +275,16 @@ pub fn cross_check<S>(
 pub fn cross_check_words(x: &CrossCheck) -> String {
     match x.objective {
         Some(f) => format!(
-            "cross-check: {} from {}'s solution {} {f:.6e} in {} it, {}: {}",
-            x.backend, x.from, x.status, x.iterations, x.verdict, x.reading
+            "cross-check: {} from {}'s solution{} {} {f:.6e} in {} it, {}: {}",
+            x.backend,
+            x.from,
+            x.tolerance
+                .map(|t| format!(" at tolerance {t:.0e}"))
+                .unwrap_or_default(),
+            x.status,
+            x.iterations,
+            x.verdict,
+            x.reading
         ),
         _ => format!("cross-check failed: {}", x.reading),
     }
@@ -226,7 +319,8 @@ mod tests {
             &runs,
             |r| r,
             &tol,
-            |worse, better| {
+            |_| None,
+            |worse, better, _| {
                 asked.push((worse.backend.clone(), better.backend.clone()));
                 // ipopt from sqp's point stays there; nlopt from ipopt's leaves it.
                 Ok(if worse.backend == "ipopt" {
@@ -258,6 +352,95 @@ mod tests {
             "{text}"
         );
         assert!(markdown_report(&cs, &tol).contains("cross-check: nlopt from ipopt's solution"));
+    }
+
+    #[test]
+    fn a_solve_that_stops_higher_is_solved_once_more_at_a_tighter_tolerance() {
+        let ipopt = run("ipopt", "solved", 2.0 * (1.0 + 6e-6), 0.0, vec![0.0; 4]);
+        let sqp = run("sqp", "solved", 2.0, 0.0, vec![0.0; 4]);
+        let runs = [ipopt, sqp];
+        let tol = Tolerances::default();
+        // At the case's tolerance ipopt leaves sqp's point and stops 6e-6
+        // higher; at 1e-10 it reaches it, or (`reaches` false) stays off.
+        for reaches in [true, false] {
+            let mut cs = compare_all(&runs, &tol);
+            let mut asked = Vec::new();
+            cross_check(
+                &mut cs,
+                &runs,
+                |r| r,
+                &tol,
+                |w| (w.backend == "ipopt").then_some(1e-10),
+                |worse, _, tolerance| {
+                    asked.push(tolerance);
+                    let f = if tolerance.is_some() && reaches {
+                        2.0 * (1.0 + 1e-8)
+                    } else {
+                        2.0 * (1.0 + 6e-6)
+                    };
+                    Ok(run(&worse.backend, "solved", f, 0.0, vec![0.0; 4]))
+                },
+            );
+            assert_eq!(asked, [None, Some(1e-10)]);
+            let x = cs[0].pairs[0].cross_check.as_ref().unwrap();
+            if reaches {
+                assert_eq!((&x.verdict[..], x.tolerance), ("agree", Some(1e-10)));
+                assert!(
+                    x.reading.contains("with its tolerance at 1e-10")
+                        && x.reading.contains("first stopped 6.0e-6 higher")
+                        && x.reading.contains("stopped early"),
+                    "{}",
+                    x.reading
+                );
+                assert!(text_report(&cs, &tol)
+                    .contains("cross-check: ipopt from sqp's solution at tolerance 1e-10: solved"));
+            } else {
+                assert_eq!((&x.verdict[..], x.tolerance), ("disagree", None));
+                assert!(
+                    x.reading.contains("stops 6.0e-6 higher")
+                        && x.reading
+                            .ends_with("; with its tolerance at 1e-10: disagree (6.0e-6 from it)"),
+                    "{}",
+                    x.reading
+                );
+            }
+        }
+        // Without a KKT tolerance to tighten, one solve.
+        let mut cs = compare_all(&runs, &tol);
+        let mut solves = 0;
+        cross_check(
+            &mut cs,
+            &runs,
+            |r| r,
+            &tol,
+            |_| None,
+            |worse, _, _| {
+                solves += 1;
+                Ok(run(
+                    &worse.backend,
+                    "solved",
+                    2.0 * (1.0 + 6e-6),
+                    0.0,
+                    vec![0.0; 4],
+                ))
+            },
+        );
+        assert_eq!(solves, 1);
+    }
+
+    #[test]
+    fn the_tightened_tolerance_is_a_hundredth_of_a_kkt_tolerance() {
+        use crate::Backend;
+        let mut options = nlp::Options::default();
+        assert_eq!(
+            tightened_tolerance(Backend::Sqp, &options),
+            Some(sqp::Settings::default().tol * TIGHTENED)
+        );
+        options.tolerance = Some(1e-6);
+        assert_eq!(tightened_tolerance(Backend::Sqp, &options), Some(1e-8));
+        // SLSQP's tolerance is on relative changes, not a KKT error (and
+        // without NLopt in the build there is no solver at all).
+        assert_eq!(tightened_tolerance(Backend::Slsqp, &options), None);
     }
 
     #[test]
@@ -320,7 +503,14 @@ mod tests {
         let b = run("nlopt", "time_limit", 3.0, 0.5, vec![0.0; 4]);
         let runs = [from.clone(), b];
         let mut cs = compare_all(&runs, &tol);
-        cross_check(&mut cs, &runs, |r| r, &tol, |_, _| Err("no memory".into()));
+        cross_check(
+            &mut cs,
+            &runs,
+            |r| r,
+            &tol,
+            |_| Some(1e-10),
+            |_, _, _| Err("no memory".into()),
+        );
         let x = cs[0].pairs[0].cross_check.as_ref().unwrap();
         assert_eq!((&x.verdict[..], &x.status[..]), ("failed", "not run"));
         assert!(

@@ -306,9 +306,14 @@ fn cross_check_block(
         block,
         |b| &b.3.run,
         tol,
-        |worse, better| {
+        |(_, _, backend, _)| optcon::compare::tightened_tolerance(*backend, options),
+        |worse, better, tolerance| {
             let ((_, _, backend, _), (variant, criterion, _, from)) = (worse, better);
             let (worse, better) = (&worse.3.run, &from.run);
+            let mut options = options.clone();
+            if tolerance.is_some() {
+                options.tolerance = tolerance;
+            }
             let case = Case {
                 model,
                 variant: *variant,
@@ -316,14 +321,17 @@ fn cross_check_block(
                 backend: *backend,
                 grid,
                 starts: 1,
-                options: options.clone(),
+                options,
                 progress: optcon::progress::Progress::Quiet,
                 force: args.force,
             };
             // Each cross-check is a case of the progress bar's, found on the way.
             bar.grow(1);
+            let tightened = tolerance
+                .map(|t| format!(", tolerance {t:.0e}"))
+                .unwrap_or_default();
             bar.show(&format!(
-                "{} {} {} from {}'s solution (cross-check)",
+                "{} {} {} from {}'s solution (cross-check{tightened})",
                 worse.model, worse.criterion, worse.backend, better.backend
             ));
             let again = solve_case_from(&case, Some(from));
@@ -331,13 +339,13 @@ fn cross_check_block(
             bar.advance();
             let again = again.map_err(|e| {
                 println!(
-                    "    cross-check: {} {} {} from {}'s solution could not run: {e}",
+                    "    cross-check: {} {} {} from {}'s solution{tightened} could not run: {e}",
                     worse.model, worse.criterion, worse.backend, better.backend
                 );
                 e.to_string()
             })?;
             println!(
-                "    cross-check: {} {} {} from {}'s solution: {} {:.8e} in {} iterations",
+                "    cross-check: {} {} {} from {}'s solution{tightened}: {} {:.8e} in {} iterations",
                 worse.model,
                 worse.criterion,
                 worse.backend,

@@ -226,6 +226,8 @@ impl Solver for Ipopt {
             max_vars: None,
             thread_safe: false,
             warm_multipliers: true,
+            // Ipopt's documented default `tol`.
+            kkt_tolerance: Some(1e-8),
         }
     }
 

@@ -212,6 +212,7 @@ impl Solver for Slsqp {
             max_vars: Some(MAX_VARS),
             thread_safe: true,
             warm_multipliers: false,
+            kkt_tolerance: None,
         }
     }
 

@@ -171,7 +171,7 @@ pub enum Availability {
 
 /// What a backend can take; the bench and the tests consult these instead of
 /// naming backends.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Capabilities {
     /// Works with sparse derivatives (false: forms dense matrices of NLP size).
     pub sparse: bool,
@@ -184,6 +184,11 @@ pub struct Capabilities {
     /// Takes starting multipliers ([`Solver::solve_warm`]); the others start
     /// their multipliers as they always do.
     pub warm_multipliers: bool,
+    /// The default of [`crate::Options::tolerance`] where that is a
+    /// tolerance on the scaled KKT error, which a smaller value tightens
+    /// (Ipopt's `tol`, the SQP's); `None` where it means something else
+    /// (SLSQP's relative changes of the objective and the step).
+    pub kkt_tolerance: Option<f64>,
 }
 
 /// Starting multipliers for a warm start: λ per constraint row, and the

@@ -293,6 +293,7 @@ impl Solver for Sqp {
             max_vars: None,
             thread_safe: true,
             warm_multipliers: true,
+            kkt_tolerance: Some(Settings::default().tol),
         }
     }
 
