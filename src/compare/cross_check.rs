@@ -17,13 +17,17 @@ use serde::Serialize;
 /// disagreement is one to look into: their convergence tests or constraint
 /// tolerances part there.
 ///
-/// Where it leaves the point and stops higher, and its tolerance is one on
-/// the KKT error, it is solved once more from the same point with that
-/// tolerance a hundred times smaller ([`TIGHTENED`]): converging to the
-/// better point then says its default test stopped early there (Ipopt on
-/// the muscle arm's α_ct stops 6e-6 above the SQP's and SLSQP's optimum at
-/// its default 1e-8, and from either of their solutions too; at 1e-10 it
-/// reaches it).
+/// Where it leaves the point and stops higher, or at the same objective
+/// with other states, and its tolerance is one on the KKT error, it is
+/// solved once more from the same point with that tolerance a hundred
+/// times smaller ([`TIGHTENED`]): converging to the better point then says
+/// its test at the case's tolerance stopped early there. (Ipopt on the
+/// muscle arm's α_ct stops 6e-6 above the SQP's and SLSQP's optimum at its
+/// default 1e-8, and from either of their solutions too; at 1e-10 it
+/// reaches it. On the sagittal arm's α_cc at N_t = 128 … 2048 it ends
+/// 1e-8 to 1.2e-7 above the SQP's with q̇ up to 9e-4 apart.) A solve that
+/// ends lower is not solved again: the better point is no local optimum
+/// to it, whatever its tolerance.
 #[derive(Debug, Clone, Serialize)]
 pub struct CrossCheck {
     /// The backend solved again.
@@ -153,10 +157,11 @@ impl CrossCheck {
     /// otherwise the first, with the tight one's outcome added.
     fn tightened(self, tight: CrossCheck, tolerance: f64) -> CrossCheck {
         let first_rel = self.objective_rel_diff.unwrap_or(f64::NAN);
+        let first_dqdot = self.max_dqdot.unwrap_or(f64::NAN);
         if tight.verdict == "agree" {
             CrossCheck {
                 reading: format!(
-                    "{b} converges within the tolerances of {f}'s solution in {} iterations with its tolerance at {tolerance:.0e} (from there it first stopped {first_rel:.1e} higher): its convergence test at the case's tolerance stopped early",
+                    "{b} converges within the tolerances of {f}'s solution in {} iterations with its tolerance at {tolerance:.0e} (at the case's, from there it ended {first_rel:.1e} off in the objective and {first_dqdot:.1e} in q̇): its convergence test at the case's tolerance stopped early",
                     tight.iterations,
                     b = tight.backend,
                     f = tight.from,
@@ -165,8 +170,11 @@ impl CrossCheck {
                 ..tight
             }
         } else {
-            let outcome = match tight.objective_rel_diff {
-                Some(rel) => format!("{} ({rel:.1e} from it)", tight.verdict),
+            let outcome = match tight.objective_rel_diff.zip(tight.max_dqdot) {
+                Some((rel, dqdot)) => format!(
+                    "{} ({rel:.1e} from it in the objective, {dqdot:.1e} in q̇)",
+                    tight.verdict
+                ),
                 None => tight.verdict.clone(),
             };
             CrossCheck {
@@ -242,12 +250,13 @@ pub fn cross_check<S>(
                 Ok(again) => {
                     let from = run_of(b);
                     let check = CrossCheck::new(from, &again, &first, tol);
-                    // It left the better point and stopped higher.
-                    let higher = check.verdict == "disagree"
-                        && again.objective > from.objective
+                    // It left the better point and stopped higher, or at
+                    // the same objective elsewhere (not lower).
+                    let lower = again.objective < from.objective
                         && check.objective_rel_diff.is_some_and(|r| r > tol.objective);
+                    let retry = check.verdict == "disagree" && !lower;
                     match tightened(w) {
-                        Some(t) if higher => match solve(w, b, Some(t)) {
+                        Some(t) if retry => match solve(w, b, Some(t)) {
                             Ok(tight) => {
                                 let tight = CrossCheck::new(run_of(b), &tight, &first, tol);
                                 check.tightened(tight, t)
@@ -387,7 +396,7 @@ mod tests {
                 assert_eq!((&x.verdict[..], x.tolerance), ("agree", Some(1e-10)));
                 assert!(
                     x.reading.contains("with its tolerance at 1e-10")
-                        && x.reading.contains("first stopped 6.0e-6 higher")
+                        && x.reading.contains("ended 6.0e-6 off in the objective")
                         && x.reading.contains("stopped early"),
                     "{}",
                     x.reading
@@ -399,33 +408,36 @@ mod tests {
                 assert!(
                     x.reading.contains("stops 6.0e-6 higher")
                         && x.reading
-                            .ends_with("; with its tolerance at 1e-10: disagree (6.0e-6 from it)"),
+                            .ends_with("; with its tolerance at 1e-10: disagree (6.0e-6 from it in the objective, 0.0e0 in q̇)"),
                     "{}",
                     x.reading
                 );
             }
         }
-        // Without a KKT tolerance to tighten, one solve.
-        let mut cs = compare_all(&runs, &tol);
-        let mut solves = 0;
-        cross_check(
-            &mut cs,
-            &runs,
-            |r| r,
-            &tol,
-            |_| None,
-            |worse, _, _| {
-                solves += 1;
-                Ok(run(
-                    &worse.backend,
-                    "solved",
-                    2.0 * (1.0 + 6e-6),
-                    0.0,
-                    vec![0.0; 4],
-                ))
-            },
-        );
-        assert_eq!(solves, 1);
+        // Solves from sqp's point: without a KKT tolerance to tighten, one;
+        // ending at the same objective with other states (flat), two;
+        // ending lower, one (sqp's point is no optimum to it).
+        for (kkt, objective, qdot, expected) in [
+            (false, 2.0 * (1.0 + 6e-6), 0.0, 1),
+            (true, 2.0 * (1.0 + 1e-8), 1e-3, 2),
+            (true, 2.0 * (1.0 - 6e-6), 0.0, 1),
+        ] {
+            let mut cs = compare_all(&runs, &tol);
+            let mut solves = 0;
+            cross_check(
+                &mut cs,
+                &runs,
+                |r| r,
+                &tol,
+                |_| kkt.then_some(1e-10),
+                |worse, _, _| {
+                    solves += 1;
+                    let states = vec![0.0, qdot, 0.0, 0.0];
+                    Ok(run(&worse.backend, "solved", objective, 0.0, states))
+                },
+            );
+            assert_eq!(solves, expected, "{kkt} {objective} {qdot}");
+        }
     }
 
     #[test]
