@@ -10,7 +10,8 @@
 mod cross_check;
 
 pub use cross_check::{
-    cross_check, cross_check_plan, cross_check_words, tightened_tolerance, CrossCheck, TIGHTENED,
+    cross_check, cross_check_plan, cross_check_words, tightened_tolerance, with_tolerance,
+    CrossCheck, TIGHTENED,
 };
 
 use crate::run::Run;

@@ -805,10 +805,7 @@ fn compare(
             |(_, backend, _)| optcon::compare::tightened_tolerance(*backend, &options),
             |worse, better, tolerance| {
                 let ((_, backend, _), (criterion, _, from)) = (worse, better);
-                let mut options = options.clone();
-                if tolerance.is_some() {
-                    options.tolerance = tolerance;
-                }
+                let options = optcon::compare::with_tolerance(*backend, &options, tolerance);
                 let case = Case {
                     model: &file,
                     variant: None,

@@ -65,13 +65,45 @@ pub struct CrossCheck {
 /// the case's (see [`CrossCheck`]).
 pub const TIGHTENED: f64 = 1e-2;
 
+/// The native option that sets a KKT tolerance (Ipopt's name, and the
+/// SQP's); given, it overrides [`nlp::Options::tolerance`].
+const NATIVE_TOL: &str = "tol";
+
 /// The tolerance of a cross-check's second solve with `backend` under
-/// `options`: theirs (or the backend's default) times [`TIGHTENED`], where
-/// the backend's tolerance is one on the KKT error; `None` otherwise, or
-/// where the backend is not available.
+/// `options`: theirs (a native `tol`, else the common tolerance, else the
+/// backend's default) times [`TIGHTENED`], where the backend's tolerance
+/// is one on the KKT error; `None` otherwise, or where the backend is not
+/// available.
 pub fn tightened_tolerance(backend: crate::Backend, options: &nlp::Options) -> Option<f64> {
     let default = backend.solver().ok()?.capabilities().kkt_tolerance?;
-    Some(options.tolerance.unwrap_or(default) * TIGHTENED)
+    let native = options
+        .native_for(backend.as_str())
+        .find(|(name, _)| *name == NATIVE_TOL)
+        .and_then(|(_, v)| match v {
+            nlp::NativeValue::Num(x) => Some(*x),
+            nlp::NativeValue::Int(i) => Some(*i as f64),
+            _ => None,
+        });
+    Some(native.or(options.tolerance).unwrap_or(default) * TIGHTENED)
+}
+
+/// `options` with `backend`'s tolerance at `tolerance` (where `Some`): the
+/// common one, and a native `tol` where one was given, which would
+/// override it.
+pub fn with_tolerance(
+    backend: crate::Backend,
+    options: &nlp::Options,
+    tolerance: Option<f64>,
+) -> nlp::Options {
+    let mut options = options.clone();
+    if let Some(t) = tolerance {
+        options.tolerance = Some(t);
+        let name = backend.as_str();
+        if options.native_for(name).any(|(n, _)| n == NATIVE_TOL) {
+            options.set_native(name, NATIVE_TOL, nlp::NativeValue::Num(t));
+        }
+    }
+    options
 }
 
 impl CrossCheck {
@@ -450,6 +482,22 @@ mod tests {
         );
         options.tolerance = Some(1e-6);
         assert_eq!(tightened_tolerance(Backend::Sqp, &options), Some(1e-8));
+        // A native tol overrides the common one, in the tightened solve too.
+        options.set_native("sqp", "tol", nlp::NativeValue::Num(1e-4));
+        assert_eq!(tightened_tolerance(Backend::Sqp, &options), Some(1e-4 * TIGHTENED));
+        let tight = with_tolerance(Backend::Sqp, &options, Some(1e-6));
+        assert_eq!(tight.tolerance, Some(1e-6));
+        assert_eq!(
+            tight
+                .native_for("sqp")
+                .find(|(n, _)| *n == "tol")
+                .map(|(_, v)| v),
+            Some(&nlp::NativeValue::Num(1e-6))
+        );
+        // Without a native tol none is added; without a tolerance nothing changes.
+        let plain = with_tolerance(Backend::Ipopt, &options, Some(1e-10));
+        assert_eq!(plain.native_for("ipopt").count(), 0);
+        assert_eq!(with_tolerance(Backend::Sqp, &options, None), options);
         // SLSQP's tolerance is on relative changes, not a KKT error (and
         // without NLopt in the build there is no solver at all).
         assert_eq!(tightened_tolerance(Backend::Slsqp, &options), None);

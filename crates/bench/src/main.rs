@@ -310,10 +310,7 @@ fn cross_check_block(
         |worse, better, tolerance| {
             let ((_, _, backend, _), (variant, criterion, _, from)) = (worse, better);
             let (worse, better) = (&worse.3.run, &from.run);
-            let mut options = options.clone();
-            if tolerance.is_some() {
-                options.tolerance = tolerance;
-            }
+            let options = optcon::compare::with_tolerance(*backend, options, tolerance);
             let case = Case {
                 model,
                 variant: *variant,
