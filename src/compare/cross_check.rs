@@ -484,7 +484,10 @@ mod tests {
         assert_eq!(tightened_tolerance(Backend::Sqp, &options), Some(1e-8));
         // A native tol overrides the common one, in the tightened solve too.
         options.set_native("sqp", "tol", nlp::NativeValue::Num(1e-4));
-        assert_eq!(tightened_tolerance(Backend::Sqp, &options), Some(1e-4 * TIGHTENED));
+        assert_eq!(
+            tightened_tolerance(Backend::Sqp, &options),
+            Some(1e-4 * TIGHTENED)
+        );
         let tight = with_tolerance(Backend::Sqp, &options, Some(1e-6));
         assert_eq!(tight.tolerance, Some(1e-6));
         assert_eq!(

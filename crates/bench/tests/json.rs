@@ -268,4 +268,46 @@ fn a_cross_check_solves_the_worse_backend_again_from_the_better_solution() {
     assert!(x["iterations"].as_u64().unwrap() <= 2, "{x}");
     // The cross-check's solve is not a run of its own.
     assert_eq!(v["runs"].as_array().unwrap().len(), 2);
+    // At the case's own tolerance.
+    assert!(x["tolerance"].is_null(), "{x}");
+}
+
+#[test]
+fn a_cross_check_that_stops_higher_is_solved_again_at_a_tighter_tolerance() {
+    // On the muscle arm's α_ct Ipopt at its default tol (1e-8) stops about
+    // 6e-6 above the SQP, and again from the SQP's solution; at 1e-10 it
+    // converges there.
+    let args = [
+        "--backend",
+        "ipopt,sqp",
+        "--model",
+        "arm_sagittal_muscles",
+        "--criterion",
+        "ct",
+        "--option",
+        "ipopt:bound_relax_factor=0",
+        "--cross-check",
+        "--quiet",
+    ];
+    let v = bench_json("tightened-cross-check", &args);
+    let pair = &v["comparison"][0]["pairs"][0];
+    assert_eq!(
+        (&pair["verdict"], &pair["better"]),
+        (&serde_json::json!("disagree"), &serde_json::json!("sqp")),
+        "{pair}"
+    );
+    let x = &pair["cross_check"];
+    assert_eq!(
+        (&x["backend"], &x["verdict"], x["tolerance"].as_f64()),
+        (
+            &serde_json::json!("ipopt"),
+            &serde_json::json!("agree"),
+            Some(1e-10)
+        ),
+        "{x}"
+    );
+    assert!(
+        x["reading"].as_str().unwrap().contains("stopped early"),
+        "{x}"
+    );
 }
