@@ -10,8 +10,8 @@
 mod cross_check;
 
 pub use cross_check::{
-    cross_check, cross_check_plan, cross_check_words, tightened_tolerance, with_tolerance,
-    CrossCheck, TIGHTENED,
+    at_tolerance, cross_check, cross_check_plan, cross_check_words, tightened_tolerance,
+    with_tolerance, CrossCheck, TIGHTENED,
 };
 
 use crate::run::Run;
@@ -357,10 +357,7 @@ pub fn text_report(cs: &[Comparison], tol: &Tolerances) -> String {
                         ..
                     },
                 ) => {
-                    let at = x
-                        .tolerance
-                        .map(|t| format!(" at tolerance {t:.0e}"))
-                        .unwrap_or_default();
+                    let at = cross_check::at_tolerance(x.tolerance);
                     let _ = writeln!(
                         out,
                         "      cross-check: {} from {}'s solution{at}: {} {f:.8e} in {} it ({:.2} s), rel objective diff {rel:.2e}, max |dq| {dq:.2e}, max |dqdot| {dqdot:.2e}: {}\n      ({})",

@@ -823,9 +823,7 @@ fn compare(
                     "{}  (cross-check, from {}'s solution{})",
                     optcon::tables::solve_line(&again.run),
                     from.run.backend,
-                    tolerance
-                        .map(|t| format!(", tolerance {t:.0e}"))
-                        .unwrap_or_default()
+                    optcon::compare::at_tolerance(tolerance)
                 );
                 Ok(again.run)
             },

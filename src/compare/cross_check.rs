@@ -278,38 +278,60 @@ pub fn cross_check<S>(
         };
         let first = cs[k].pairs[j].verdict.clone();
         let check = match (find(&worse), find(&better)) {
-            (Some(w), Some(b)) => match solve(w, b, None) {
-                Ok(again) => {
-                    let from = run_of(b);
-                    let check = CrossCheck::new(from, &again, &first, tol);
-                    // It left the better point and stopped higher, or at
-                    // the same objective elsewhere (not lower).
-                    let lower = again.objective < from.objective
-                        && check.objective_rel_diff.is_some_and(|r| r > tol.objective);
-                    let retry = check.verdict == "disagree" && !lower;
-                    match tightened(w) {
-                        Some(t) if retry => match solve(w, b, Some(t)) {
-                            Ok(tight) => {
-                                let tight = CrossCheck::new(run_of(b), &tight, &first, tol);
-                                check.tightened(tight, t)
-                            }
-                            Err(why) => CrossCheck {
-                                reading: format!(
-                                    "{}; with its tolerance at {t:.0e} it could not run: {why}",
-                                    check.reading
-                                ),
-                                ..check
-                            },
-                        },
-                        _ => check,
-                    }
-                }
-                Err(why) => CrossCheck::not_run(&better, &worse, &why),
-            },
+            (Some(w), Some(b)) => examine(w, b, &run_of, &first, tol, &tightened, &mut solve),
             _ => CrossCheck::not_run(&better, &worse, "its runs are not among those given"),
         };
         cs[k].pairs[j].cross_check = Some(check);
     }
+}
+
+/// The worse solve `w` solved again from the better one's (`b`) solution,
+/// and, where it left that solution without ending lower, once more at
+/// its tightened tolerance (see [`cross_check`]); `first` is the pair's
+/// verdict from the common start.
+fn examine<S>(
+    w: &S,
+    b: &S,
+    run_of: &impl Fn(&S) -> &Run,
+    first: &str,
+    tol: &Tolerances,
+    tightened: &impl Fn(&S) -> Option<f64>,
+    solve: &mut impl FnMut(&S, &S, Option<f64>) -> Result<Run, String>,
+) -> CrossCheck {
+    let from = run_of(b);
+    let again = match solve(w, b, None) {
+        Ok(again) => again,
+        Err(why) => return CrossCheck::not_run(&from.backend, &run_of(w).backend, &why),
+    };
+    let check = CrossCheck::new(from, &again, first, tol);
+    // It left the better point and stopped higher, or at the same
+    // objective elsewhere (not lower).
+    let lower = again.objective < from.objective
+        && check.objective_rel_diff.is_some_and(|r| r > tol.objective);
+    if check.verdict != "disagree" || lower {
+        return check;
+    }
+    let Some(t) = tightened(w) else {
+        return check;
+    };
+    match solve(w, b, Some(t)) {
+        Ok(tight) => check.tightened(CrossCheck::new(from, &tight, first, tol), t),
+        Err(why) => CrossCheck {
+            reading: format!(
+                "{}; with its tolerance at {t:.0e} it could not run: {why}",
+                check.reading
+            ),
+            ..check
+        },
+    }
+}
+
+/// `" at tolerance T"` for a solve at a tightened tolerance, else nothing:
+/// for the lines that name a cross-check's solve.
+pub fn at_tolerance(tolerance: Option<f64>) -> String {
+    tolerance
+        .map(|t| format!(" at tolerance {t:.0e}"))
+        .unwrap_or_default()
 }
 
 /// A pair's cross-check in a few words, for the reports' tables.
@@ -319,9 +341,7 @@ pub fn cross_check_words(x: &CrossCheck) -> String {
             "cross-check: {} from {}'s solution{} {} {f:.6e} in {} it, {}: {}",
             x.backend,
             x.from,
-            x.tolerance
-                .map(|t| format!(" at tolerance {t:.0e}"))
-                .unwrap_or_default(),
+            at_tolerance(x.tolerance),
             x.status,
             x.iterations,
             x.verdict,

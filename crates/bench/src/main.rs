@@ -324,11 +324,9 @@ fn cross_check_block(
             };
             // Each cross-check is a case of the progress bar's, found on the way.
             bar.grow(1);
-            let tightened = tolerance
-                .map(|t| format!(", tolerance {t:.0e}"))
-                .unwrap_or_default();
+            let tightened = optcon::compare::at_tolerance(tolerance);
             bar.show(&format!(
-                "{} {} {} from {}'s solution (cross-check{tightened})",
+                "{} {} {} from {}'s solution{tightened} (cross-check)",
                 worse.model, worse.criterion, worse.backend, better.backend
             ));
             let again = solve_case_from(&case, Some(from));
