@@ -114,7 +114,8 @@ pub struct Pair {
     pub reason: String,
     /// Where they disagree or one failed and a cross-check was asked for
     /// (`--cross-check`): the worse backend solved again from the better
-    /// one's solution. `None` too where neither solution converged, or
+    /// one's solution (on a flat optimum, the better one from the worse
+    /// one's too; see [`CrossCheck`]). `None` too where neither solution converged, or
     /// neither is feasible enough to be the better one.
     pub cross_check: Option<CrossCheck>,
 }
@@ -384,7 +385,7 @@ pub fn text_report(cs: &[Comparison], tol: &Tolerances) -> String {
         let accepted = checked.iter().filter(|x| x.verdict == "agree").count();
         let _ = writeln!(
             out,
-            "cross-checks: in {accepted} of {} the worse backend, started from the better solution, agrees with it",
+            "cross-checks: in {accepted} of {} a backend solved again from the other's solution agrees with it",
             checked.len()
         );
     }

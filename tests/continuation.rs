@@ -1,5 +1,7 @@
 //! Grid continuation: a solution on a coarse grid, moved onto a finer one,
-//! starts the fine solve at the fine solution's neighbourhood.
+//! starts the fine solve at the fine solution's neighbourhood. Every test
+//! here runs Ipopt, so without it the file is empty.
+#![cfg(feature = "ipopt")]
 
 mod common;
 use common::{model, options};
@@ -23,7 +25,6 @@ fn case(m: &mechanics::ModelFile, backend: optcon::Backend, nt: usize) -> Case<'
     }
 }
 
-#[cfg(feature = "ipopt")]
 /// The warm and the cold solve reach the same objective, to 1e-6 relative.
 fn assert_same_objective(warm: &optcon::Solved, cold: &optcon::Solved) {
     let (w, c) = (warm.run.objective, cold.run.objective);
@@ -34,7 +35,6 @@ fn assert_same_objective(warm: &optcon::Solved, cold: &optcon::Solved) {
 /// the SQP started this way stalls next to the solution (a finding: its QP
 /// multipliers do not meet the tolerance; see the issue notes).
 #[test]
-#[cfg(feature = "ipopt")]
 fn a_warm_fine_solve_matches_the_cold_one_in_fewer_iterations() {
     let m = model("arm_sagittal");
     let b = optcon::Backend::Ipopt;
@@ -70,7 +70,6 @@ fn a_warm_fine_solve_matches_the_cold_one_in_fewer_iterations() {
 /// the coarse multipliers mislead: the start with them stalls, and the solve
 /// starts again from the primal values and says so.
 #[test]
-#[cfg(feature = "ipopt")]
 fn a_misleading_warm_start_falls_back_to_the_primal_values() {
     let m = model("gait_consistent");
     let b = optcon::Backend::Ipopt;
@@ -97,7 +96,6 @@ fn a_misleading_warm_start_falls_back_to_the_primal_values() {
 /// tolerance is raised to their round-off floor, said in a warning, and the
 /// solve ends "solved" instead of "acceptable".
 #[test]
-#[cfg(feature = "ipopt")]
 fn the_constraint_tolerance_is_raised_to_the_round_off_floor() {
     let m = model("arm_sagittal");
     let fine = solve_case(&case(&m, optcon::Backend::Ipopt, 2048)).unwrap();

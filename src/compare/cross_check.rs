@@ -28,11 +28,22 @@ use serde::Serialize;
 /// 1e-8 to 1.2e-7 above the SQP's with q̇ up to 9e-4 apart.) A solve that
 /// ends lower is not solved again: the better point is no local optimum
 /// to it, whatever its tolerance.
+///
+/// Where the pair's objectives agree and only their states part (a flat
+/// optimum, on which "better" is a matter of digits below the tolerance)
+/// and the re-solve does not agree, the better backend is solved from the
+/// worse one's solution as well: staying there, that point meets both
+/// convergence tests, and the cross-check reported is this one (its
+/// `backend` and `from` the other way round), with the first one in its
+/// reading. (SLSQP on the sagittal arm's α_qv ends 4.8e-4 in q̇ from
+/// Ipopt's solution at the same objective, which Ipopt leaves even at
+/// 1e-10; from Ipopt's solution SLSQP converges within 4.6e-5 of it.)
 #[derive(Debug, Clone, Serialize)]
 pub struct CrossCheck {
     /// The backend solved again.
     pub backend: String,
-    /// The backend whose solution it started from (the better one).
+    /// The backend whose solution it started from: the better one's, or
+    /// on a flat optimum the worse one's where that check agrees.
     pub from: String,
     /// Its status.
     pub status: String,
@@ -184,6 +195,48 @@ impl CrossCheck {
         }
     }
 
+    /// This cross-check of a flat optimum (`self`, the worse backend from
+    /// the better solution, which it left for the same objective) with the
+    /// better backend solved from the worse one's solution (`back`): where
+    /// that one stays, `back`, saying both; otherwise `self`, with `back`'s
+    /// outcome added.
+    fn reversed(self, back: CrossCheck) -> CrossCheck {
+        if back.verdict == "agree" {
+            CrossCheck {
+                reading: format!(
+                    "{f} started from {w}'s solution {stays}: {w}'s point meets both backends' convergence tests, and {f}'s first solve stopped elsewhere on a flat optimum (the first cross-check: {first})",
+                    w = self.backend,
+                    f = self.from,
+                    stays = if back.iterations == 0 {
+                        "stays there".to_string()
+                    } else {
+                        format!(
+                            "converges within the tolerances of it in {} iterations",
+                            back.iterations
+                        )
+                    },
+                    first = self.reading,
+                ),
+                ..back
+            }
+        } else {
+            let outcome = match back.objective_rel_diff.zip(back.max_dqdot) {
+                Some((rel, dqdot)) => format!(
+                    "{} ({rel:.1e} from it in the objective, {dqdot:.1e} in q̇)",
+                    back.verdict
+                ),
+                None => back.verdict.clone(),
+            };
+            CrossCheck {
+                reading: format!(
+                    "{}; {} from {}'s solution: {outcome}",
+                    self.reading, back.backend, back.from
+                ),
+                ..self
+            }
+        }
+    }
+
     /// This cross-check solved again at `tolerance` (`tight`), against the
     /// first one (`self`): the tight one, saying so, where it agrees;
     /// otherwise the first, with the tight one's outcome added.
@@ -259,7 +312,8 @@ pub fn cross_check_plan(cs: &[Comparison]) -> Vec<(usize, usize, String, String)
 /// it could not; `tightened(worse)` is the tolerance of a second solve
 /// where the first stopped higher (the case's tolerance times
 /// [`TIGHTENED`]), `None` where the backend's tolerance is no KKT
-/// tolerance.
+/// tolerance. On a flat optimum `solve(better, worse, None)` runs too (see
+/// [`CrossCheck`]).
 pub fn cross_check<S>(
     cs: &mut [Comparison],
     solves: &[S],
@@ -311,15 +365,34 @@ fn examine<S>(
     if check.verdict != "disagree" || lower {
         return check;
     }
-    let Some(t) = tightened(w) else {
-        return check;
+    let check = match tightened(w) {
+        Some(t) => match solve(w, b, Some(t)) {
+            Ok(tight) => check.tightened(CrossCheck::new(from, &tight, first, tol), t),
+            Err(why) => CrossCheck {
+                reading: format!(
+                    "{}; with its tolerance at {t:.0e} it could not run: {why}",
+                    check.reading
+                ),
+                ..check
+            },
+        },
+        None => check,
     };
-    match solve(w, b, Some(t)) {
-        Ok(tight) => check.tightened(CrossCheck::new(from, &tight, first, tol), t),
+    // Where the pair's objectives agree and only the states part (a flat
+    // optimum), "better" is a matter of digits below the tolerance: the
+    // better backend is solved from the worse one's solution too.
+    let flat = differences(run_of(w), from, tol).0 <= tol.objective;
+    if check.verdict != "disagree" || !flat {
+        return check;
+    }
+    match solve(b, w, None) {
+        Ok(back) => check.reversed(CrossCheck::new(run_of(w), &back, first, tol)),
         Err(why) => CrossCheck {
             reading: format!(
-                "{}; with its tolerance at {t:.0e} it could not run: {why}",
-                check.reading
+                "{}; {} from {}'s solution could not run: {why}",
+                check.reading,
+                from.backend,
+                run_of(w).backend
             ),
             ..check
         },
@@ -409,7 +482,7 @@ mod tests {
         let text = text_report(&cs, &tol);
         assert!(
             text.contains("cross-check: ipopt from sqp's solution: solved")
-                && text.contains("cross-checks: in 1 of 2 the worse backend"),
+                && text.contains("cross-checks: in 1 of 2 a backend solved again"),
             "{text}"
         );
         assert!(markdown_report(&cs, &tol).contains("cross-check: nlopt from ipopt's solution"));
@@ -489,6 +562,76 @@ mod tests {
                 },
             );
             assert_eq!(solves, expected, "{kkt} {objective} {qdot}");
+        }
+    }
+
+    #[test]
+    fn on_a_flat_optimum_the_better_backend_is_solved_from_the_worse_solution_too() {
+        // The objectives agree to 1e-7, the states part by 1e-3 in q̇: nlopt
+        // is "better" by digits below the tolerance.
+        let ipopt = run("ipopt", "solved", 2.0 * (1.0 + 1e-7), 0.0, vec![0.0; 4]);
+        let nlopt = run("nlopt", "solved", 2.0, 0.0, vec![0.0, 1e-3, 0.0, 0.0]);
+        let runs = [ipopt.clone(), nlopt.clone()];
+        let tol = Tolerances::default();
+        for stays in [true, false] {
+            let mut cs = compare_all(&runs, &tol);
+            assert_eq!(cs[0].pairs[0].verdict, "disagree");
+            let mut asked = Vec::new();
+            cross_check(
+                &mut cs,
+                &runs,
+                |r| r,
+                &tol,
+                |w| (w.backend == "ipopt").then_some(1e-10),
+                |worse, better, tolerance| {
+                    asked.push((worse.backend.clone(), better.backend.clone(), tolerance));
+                    // ipopt goes back to its own point at either tolerance;
+                    // nlopt from ipopt's stays there, or goes back to its own.
+                    Ok(if worse.backend == "nlopt" && !stays {
+                        nlopt.clone()
+                    } else {
+                        run(&worse.backend, "solved", ipopt.objective, 0.0, vec![0.0; 4])
+                    })
+                },
+            );
+            let (i, n) = ("ipopt".to_string(), "nlopt".to_string());
+            assert_eq!(
+                asked,
+                [
+                    (i.clone(), n.clone(), None),
+                    (i.clone(), n.clone(), Some(1e-10)),
+                    (n.clone(), i.clone(), None)
+                ]
+            );
+            let x = cs[0].pairs[0].cross_check.as_ref().unwrap();
+            if stays {
+                assert_eq!(
+                    (&x.backend[..], &x.from[..], &x.verdict[..]),
+                    ("nlopt", "ipopt", "agree")
+                );
+                assert!(
+                    x.reading.contains("meets both backends' convergence tests")
+                        && x.reading
+                            .contains("the optimum is flat along some direction"),
+                    "{}",
+                    x.reading
+                );
+                assert!(text_report(&cs, &tol).contains(
+                    "cross-check: nlopt from ipopt's solution: solved 2.00000020e0 in 10 it"
+                ));
+            } else {
+                assert_eq!(
+                    (&x.backend[..], &x.from[..], &x.verdict[..]),
+                    ("ipopt", "nlopt", "disagree")
+                );
+                assert!(
+                    x.reading.ends_with(
+                        "; nlopt from ipopt's solution: disagree (1.0e-7 from it in the objective, 1.0e-3 in q̇)"
+                    ),
+                    "{}",
+                    x.reading
+                );
+            }
         }
     }
 

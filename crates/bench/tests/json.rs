@@ -311,3 +311,49 @@ fn a_cross_check_that_stops_higher_is_solved_again_at_a_tighter_tolerance() {
         "{x}"
     );
 }
+
+#[test]
+fn on_a_flat_optimum_the_better_backend_is_solved_from_the_worse_solution_too() {
+    // On the sagittal arm's α_qv SLSQP ends 1.2e-7 below Ipopt with q̇
+    // 4.8e-4 apart; Ipopt from SLSQP's solution goes back to its own point
+    // (at 1e-10 too), and SLSQP from Ipopt's converges within the tolerances.
+    let args = [
+        "--backend",
+        "ipopt,nlopt",
+        "--model",
+        "arm_sagittal",
+        "--criterion",
+        "qv",
+        "--no-variants",
+        "--option",
+        "ipopt:bound_relax_factor=0",
+        "--option",
+        "nlopt:maxtime=120",
+        "--cross-check",
+        "--quiet",
+    ];
+    let v = bench_json("flat-cross-check", &args);
+    let pair = &v["comparison"][0]["pairs"][0];
+    assert_eq!(pair["verdict"], "disagree", "{pair}");
+    assert!(
+        pair["objective_rel_diff"].as_f64().unwrap() < 1e-6,
+        "{pair}"
+    );
+    assert!(pair["max_dqdot"].as_f64().unwrap() > 1e-4, "{pair}");
+    let x = &pair["cross_check"];
+    assert_eq!(
+        (&x["backend"], &x["from"], &x["verdict"]),
+        (
+            &serde_json::json!("nlopt"),
+            &serde_json::json!("ipopt"),
+            &serde_json::json!("agree")
+        ),
+        "{x}"
+    );
+    let reading = x["reading"].as_str().unwrap();
+    assert!(
+        reading.contains("meets both backends' convergence tests")
+            && reading.contains("with its tolerance at 1e-10: disagree"),
+        "{x}"
+    );
+}
