@@ -1,7 +1,5 @@
 //! Grid continuation: a solution on a coarse grid, moved onto a finer one,
-//! starts the fine solve at the fine solution's neighbourhood. Every test
-//! here runs Ipopt, so without it the file is empty.
-#![cfg(feature = "ipopt")]
+//! starts the fine solve at the fine solution's neighbourhood.
 
 mod common;
 use common::{model, options};
@@ -31,10 +29,10 @@ fn assert_same_objective(warm: &optcon::Solved, cold: &optcon::Solved) {
     assert!((w - c).abs() / c.abs() < 1e-6, "warm {w} vs cold {c}");
 }
 
-/// Ipopt only: SLSQP is dense (the fine grid is beyond its size limit), and
-/// the SQP started this way stalls next to the solution (a finding: its QP
-/// multipliers do not meet the tolerance; see the issue notes).
+/// With Ipopt (SLSQP is dense: the fine grid is beyond its size limit; the
+/// SQP has a test of its own below).
 #[test]
+#[cfg(feature = "ipopt")]
 fn a_warm_fine_solve_matches_the_cold_one_in_fewer_iterations() {
     let m = model("arm_sagittal");
     let b = optcon::Backend::Ipopt;
@@ -70,6 +68,7 @@ fn a_warm_fine_solve_matches_the_cold_one_in_fewer_iterations() {
 /// the coarse multipliers mislead: the start with them stalls, and the solve
 /// starts again from the primal values and says so.
 #[test]
+#[cfg(feature = "ipopt")]
 fn a_misleading_warm_start_falls_back_to_the_primal_values() {
     let m = model("gait_consistent");
     let b = optcon::Backend::Ipopt;
@@ -96,6 +95,7 @@ fn a_misleading_warm_start_falls_back_to_the_primal_values() {
 /// tolerance is raised to their round-off floor, said in a warning, and the
 /// solve ends "solved" instead of "acceptable".
 #[test]
+#[cfg(feature = "ipopt")]
 fn the_constraint_tolerance_is_raised_to_the_round_off_floor() {
     let m = model("arm_sagittal");
     let fine = solve_case(&case(&m, optcon::Backend::Ipopt, 2048)).unwrap();
@@ -113,4 +113,32 @@ fn the_constraint_tolerance_is_raised_to_the_round_off_floor() {
     // On the thesis grid nothing changes.
     let coarse = solve_case(&case(&m, optcon::Backend::Ipopt, 32)).unwrap();
     assert_eq!(coarse.run.constraint_tolerance, Some(1e-8));
+}
+
+/// The SQP too: on the sagittal arm's α_cc the solve at N_t = 128 started
+/// from N_t = 32 takes 4 iterations against 13 cold (at 512 and 2048 from
+/// the grid below: 3 and 2; `bench --backend sqp --grid 32,128,512,2048
+/// --continuation`).
+#[test]
+fn the_sqp_started_from_a_coarse_solution_needs_fewer_iterations() {
+    let m = model("arm_sagittal");
+    let b = optcon::Backend::Sqp;
+    let coarse = solve_case(&case(&m, b, 32)).unwrap();
+    assert!(coarse.run.succeeded(), "coarse: {}", coarse.run.status);
+    let cold = solve_case(&case(&m, b, 128)).unwrap();
+    let warm = solve_case_from(&case(&m, b, 128), Some(&coarse)).unwrap();
+    assert!(cold.run.succeeded() && warm.run.succeeded());
+    assert_eq!(warm.run.continued_from, Some(32));
+    assert_same_objective(&warm, &cold);
+    assert!(
+        2 * warm.run.iterations < cold.run.iterations,
+        "warm {} iterations, cold {}",
+        warm.run.iterations,
+        cold.run.iterations
+    );
+    assert!(
+        !warm.run.warnings.iter().any(|w| w.contains("solved again")),
+        "{:?}",
+        warm.run.warnings
+    );
 }
