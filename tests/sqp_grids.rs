@@ -149,3 +149,28 @@ fn the_cases_that_blocked_the_pivoting_default_end_solved_on_it() {
         run.status_message
     );
 }
+
+/// The jerk criterion's weights grow as 1/h⁵: on the small horizontal arm at
+/// N_t = 512 the SQP reaches the optimum in a few iterations, and then its
+/// dual error sits at a round-off floor near 2e-5 with steps of 1e-9. It
+/// stops as stalled (a numerical error, as Ipopt's there) after
+/// `sqp::STALL_ITER` such iterations, at the optimum's objective, instead
+/// of stepping in place to the iteration limit (3 000 iterations, 79 s).
+#[test]
+fn a_solve_at_a_round_off_floor_ends_stalled_instead_of_at_the_iteration_limit() {
+    let run = solve(Backend::Sqp, "arm_horizontal_small", Criterion::Qj, 512);
+    assert_eq!(run.status, "numerical_error", "{}", run.status_message);
+    assert!(
+        run.status_message
+            .contains("feasible iterations without progress"),
+        "{}",
+        run.status_message
+    );
+    assert!(run.iterations <= 10 + sqp::STALL_ITER, "{}", run.iterations);
+    assert!(run.max_violation <= 1e-8, "{}", run.max_violation);
+    // At N_t = 128 the same solve ends acceptable at 8.275041e-4.
+    let coarse = solve(Backend::Sqp, "arm_horizontal_small", Criterion::Qj, 128);
+    assert!(coarse.succeeded(), "{}", coarse.status);
+    let rel = (run.objective - coarse.objective).abs() / coarse.objective;
+    assert!(rel < 1e-3, "{} against {}", run.objective, coarse.objective);
+}

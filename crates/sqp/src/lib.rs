@@ -70,7 +70,7 @@ use nlp::{
 };
 use sparse::Kind;
 
-pub use solve::{Exit, QpSolver, Settings, DEFAULT_LINEAR_SOLVER};
+pub use solve::{Exit, QpSolver, Settings, Stall, DEFAULT_LINEAR_SOLVER, STALL_ITER};
 
 /// The backend's name, also its key in [`nlp::Options::native`].
 pub const BACKEND_NAME: &str = "sqp";
@@ -194,7 +194,7 @@ fn kind_of(exit: Exit) -> StatusKind {
         Exit::Infeasible => StatusKind::Infeasible,
         Exit::IterationLimit => StatusKind::IterationLimit,
         Exit::TimeLimit => StatusKind::TimeLimit,
-        Exit::LineSearchFailed | Exit::QpFailed => StatusKind::Numerical,
+        Exit::LineSearchFailed | Exit::QpFailed | Exit::Stalled => StatusKind::Numerical,
         Exit::Diverging => StatusKind::Diverging,
         Exit::EvaluationError => StatusKind::EvaluationError,
         Exit::UserStop => StatusKind::UserStop,

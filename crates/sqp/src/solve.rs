@@ -103,6 +103,70 @@ const RESTORATION_TRY_ITER: usize = 50;
 /// The corrections of an active-set guess before it is given up.
 const ACTIVE_MAX_ITER: usize = 5;
 
+/// Feasible iterations in a row without progress after which a solve ends
+/// as stalled ([`Stall`]). Over the 22 thesis cases, the sagittal arm's
+/// α_cc at N_t = 64 … 1024 and the consistent gait's α_ct at 64 … 512 the
+/// longest run of iterations without the KKT error halving was 12 (the
+/// muscle arm's α_ct), feasible or not; weightlifting α_cc went 136
+/// iterations without, all infeasible, its objective falling from 20 to 2.2.
+/// On the small horizontal arm's α_qj at N_t = 512 the SQP reached the
+/// optimum in 3 iterations and then stepped by 2e-9 to 6e-9 with its dual
+/// error at a round-off floor of 2e-5 to 3e-5, to the 3 000-iteration limit
+/// (79 s; Ipopt ends in a numerical error there).
+pub const STALL_ITER: usize = 30;
+
+/// The largest relative change of the objective over a stall's iterations.
+const STALL_OBJECTIVE: f64 = 1e-8;
+
+/// Progress of the feasible iterates: a solve has stalled once
+/// [`STALL_ITER`] feasible iterations in a row have neither halved the
+/// lowest KKT error before them nor moved the objective by more than
+/// [`STALL_OBJECTIVE`] (relative). Where the rows' or the gradients'
+/// round-off exceeds the tolerance, the KKT error cannot fall below it,
+/// and the steps, as small as that round-off, change nothing.
+#[derive(Debug, Clone)]
+pub struct Stall {
+    record: f64,
+    since: usize,
+    f_min: f64,
+    f_max: f64,
+}
+
+impl Default for Stall {
+    fn default() -> Stall {
+        Stall {
+            record: f64::INFINITY,
+            since: 0,
+            f_min: f64::INFINITY,
+            f_max: f64::NEG_INFINITY,
+        }
+    }
+}
+
+impl Stall {
+    /// Takes an iterate's KKT error and objective, `feasible` where it
+    /// meets the constraint tolerance outside restoration; `true` once the
+    /// solve has stalled.
+    pub fn stalled(&mut self, error: f64, objective: f64, feasible: bool) -> bool {
+        if !feasible || error < 0.5 * self.record {
+            self.record = self.record.min(error);
+            self.since = 0;
+            (self.f_min, self.f_max) = (objective, objective);
+            return false;
+        }
+        self.since += 1;
+        self.f_min = self.f_min.min(objective);
+        self.f_max = self.f_max.max(objective);
+        self.since >= STALL_ITER
+            && self.f_max - self.f_min <= STALL_OBJECTIVE * self.f_max.abs().max(self.f_min.abs())
+    }
+
+    /// The lowest KKT error reached.
+    pub fn record(&self) -> f64 {
+        self.record
+    }
+}
+
 /// Which solver takes the QP subproblems.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum QpSolver {
@@ -236,6 +300,9 @@ pub enum Exit {
     EvaluationError,
     /// The observer asked to stop.
     UserStop,
+    /// Feasible iterates made no progress for [`STALL_ITER`] iterations
+    /// (see [`Stall`]).
+    Stalled,
 }
 
 impl Exit {
@@ -252,6 +319,7 @@ impl Exit {
             Exit::QpFailed => -3,
             Exit::Diverging => -5,
             Exit::EvaluationError => -6,
+            Exit::Stalled => -7,
         }
     }
 
@@ -268,6 +336,7 @@ impl Exit {
             Exit::Diverging => "diverging",
             Exit::EvaluationError => "evaluation_error",
             Exit::UserStop => "user_stop",
+            Exit::Stalled => "stalled",
         }
     }
 }
@@ -496,6 +565,7 @@ pub(crate) fn solve(
     let theta_floor = 1e-2 * settings.tol * (m.max(1) as f64);
     let mut filter = Filter::new(violation(&s.c, &r_lo, &r_up).1, theta_floor);
     let mut acceptable_streak = 0usize;
+    let mut stall = Stall::default();
     let mut restoring = false;
     let mut restoration_entry = 0.0f64;
     let mut restoration_steps = 0usize;
@@ -606,6 +676,16 @@ pub(crate) fn solve(
             }
         } else {
             acceptable_streak = 0;
+        }
+        let feasible = unscaled_viol <= settings.constr_viol_tol && !restoring;
+        if stall.stalled(error, outcome.objective, feasible) {
+            fail!(
+                Exit::Stalled,
+                format!(
+                    "{STALL_ITER} feasible iterations without progress: the KKT error stays at {error:.2e} (lowest {:.2e}) and the objective within {STALL_OBJECTIVE:.0e}; round-off may keep it above the tolerance",
+                    stall.record()
+                )
+            )
         }
         if iteration >= settings.max_iter {
             fail!(
@@ -1491,6 +1571,44 @@ fn least_squares_multipliers(
 mod tests {
     use super::*;
     use sparse::Kind;
+
+    #[test]
+    fn a_stall_is_feasible_iterations_without_progress_in_error_or_objective() {
+        let mut stall = Stall::default();
+        // Halving errors are progress, feasible or not.
+        for k in 0..10 {
+            assert!(!stall.stalled(0.4f64.powi(k), 1.0, k % 2 == 0));
+        }
+        let record = stall.record();
+        // Feasible iterations at the same error and objective: stalled at
+        // the STALL_ITER-th.
+        for k in 1..=STALL_ITER {
+            assert_eq!(
+                stall.stalled(record, 1.0 + 1e-9, true),
+                k == STALL_ITER,
+                "{k}"
+            );
+        }
+        // An infeasible iterate starts the count again.
+        assert!(!stall.stalled(record, 1.0, false));
+        for _ in 1..STALL_ITER {
+            assert!(!stall.stalled(record, 1.0, true));
+        }
+        // A falling objective is progress too, even at the same error.
+        let mut stall = Stall::default();
+        for k in 0..=2 * STALL_ITER {
+            assert!(!stall.stalled(1.0, 1.0 - 1e-6 * k as f64, true), "{k}");
+        }
+        // An error that halves keeps it going.
+        let mut stall = Stall::default();
+        let mut e = 1.0;
+        for k in 0..=3 * STALL_ITER {
+            if k % (STALL_ITER - 1) == 0 {
+                e *= 0.4;
+            }
+            assert!(!stall.stalled(e, 1.0, true), "{k}");
+        }
+    }
 
     /// `convexify` on `B` with diagonal `b` and every off-diagonal entry
     /// 0.01, one equality row `J = (j, 0, 0)`, nothing pinned, with every
