@@ -715,9 +715,11 @@ pub(crate) fn solve(
         // Never looser than before: where the QP's multipliers are what keeps
         // the KKT error up (the consistent gait at its optimum: dual 2e-4,
         // then 4e-7 complementarity, in turn), a tolerance from that error
-        // alone would never tighten.
+        // alone would never tighten. (At most 1e-6, but never below a
+        // tenth of the solve's own tolerance, however loose that is.)
         qp_tol = (0.01 * error)
-            .clamp(0.1 * settings.tol, 1e-6)
+            .min(1e-6)
+            .max(0.1 * settings.tol)
             .max(1e-13)
             .min(qp_tol);
 

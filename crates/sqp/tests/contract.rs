@@ -39,3 +39,23 @@ fn hs071_is_solved_on_every_factorisation() {
         println!("{kind:?}: {} iterations", s.iterations);
     }
 }
+
+/// A loose tolerance is taken as given: the step QPs' tolerance, at most
+/// 1e-6 and at least a tenth of the solve's, once asked for a range from
+/// 1e-4 down to 1e-6 at `tol` = 1e-3, which panicked.
+#[test]
+fn a_loose_tolerance_ends_near_the_optimum() {
+    for tol in [1e-5, 1e-3, 1e-1] {
+        let o = Options {
+            tolerance: Some(tol),
+            ..Options::default()
+        };
+        let s = sqp::Sqp.solve(&Hs071::new(), &o).unwrap();
+        assert!(s.status.kind.is_success(), "{tol}: {:?}", s.status);
+        assert!(
+            (s.objective - F_STAR).abs() <= 1e-2 * F_STAR,
+            "{tol}: {}",
+            s.objective
+        );
+    }
+}
