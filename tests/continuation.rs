@@ -29,21 +29,33 @@ fn assert_same_objective(warm: &optcon::Solved, cold: &optcon::Solved) {
     assert!((w - c).abs() / c.abs() < 1e-6, "warm {w} vs cold {c}");
 }
 
+/// The sagittal arm's α_cc at N_t = 128 with `backend`, started from its
+/// solution at N_t = 32 with its multipliers (warm) and cold: both solved,
+/// to the same objective, the warm one without falling back.
+fn warm_and_cold(backend: optcon::Backend) -> (optcon::Solved, optcon::Solved) {
+    let m = model("arm_sagittal");
+    let coarse = solve_case(&case(&m, backend, 32)).unwrap();
+    assert!(coarse.run.succeeded(), "coarse: {}", coarse.run.status);
+    let cold = solve_case(&case(&m, backend, 128)).unwrap();
+    let warm = solve_case_from(&case(&m, backend, 128), Some(&coarse)).unwrap();
+    assert!(cold.run.succeeded() && warm.run.succeeded());
+    assert_eq!(warm.run.continued_from, Some(32));
+    assert_eq!(cold.run.continued_from, None);
+    assert_same_objective(&warm, &cold);
+    assert!(
+        !warm.run.warnings.iter().any(|w| w.contains("solved again")),
+        "{:?}",
+        warm.run.warnings
+    );
+    (warm, cold)
+}
+
 /// With Ipopt (SLSQP is dense: the fine grid is beyond its size limit; the
 /// SQP has a test of its own below).
 #[test]
 #[cfg(feature = "ipopt")]
 fn a_warm_fine_solve_matches_the_cold_one_in_fewer_iterations() {
-    let m = model("arm_sagittal");
-    let b = optcon::Backend::Ipopt;
-    let coarse = solve_case(&case(&m, b, 32)).unwrap();
-    assert!(coarse.run.succeeded(), "coarse: {}", coarse.run.status);
-    let cold = solve_case(&case(&m, b, 128)).unwrap();
-    let warm = solve_case_from(&case(&m, b, 128), Some(&coarse)).unwrap();
-    assert!(cold.run.succeeded() && warm.run.succeeded());
-    assert_eq!(warm.run.continued_from, Some(32));
-    assert_eq!(cold.run.continued_from, None);
-    assert_same_objective(&warm, &cold);
+    let (warm, cold) = warm_and_cold(optcon::Backend::Ipopt);
     assert!(
         warm.run.iterations < cold.run.iterations,
         "warm {} iterations, cold {}",
@@ -56,11 +68,6 @@ fn a_warm_fine_solve_matches_the_cold_one_in_fewer_iterations() {
         warm.run.iterations <= 15,
         "{} iterations",
         warm.run.iterations
-    );
-    assert!(
-        !warm.run.warnings.iter().any(|w| w.contains("solved again")),
-        "{:?}",
-        warm.run.warnings
     );
 }
 
@@ -121,24 +128,11 @@ fn the_constraint_tolerance_is_raised_to_the_round_off_floor() {
 /// --continuation`).
 #[test]
 fn the_sqp_started_from_a_coarse_solution_needs_fewer_iterations() {
-    let m = model("arm_sagittal");
-    let b = optcon::Backend::Sqp;
-    let coarse = solve_case(&case(&m, b, 32)).unwrap();
-    assert!(coarse.run.succeeded(), "coarse: {}", coarse.run.status);
-    let cold = solve_case(&case(&m, b, 128)).unwrap();
-    let warm = solve_case_from(&case(&m, b, 128), Some(&coarse)).unwrap();
-    assert!(cold.run.succeeded() && warm.run.succeeded());
-    assert_eq!(warm.run.continued_from, Some(32));
-    assert_same_objective(&warm, &cold);
+    let (warm, cold) = warm_and_cold(optcon::Backend::Sqp);
     assert!(
         2 * warm.run.iterations < cold.run.iterations,
         "warm {} iterations, cold {}",
         warm.run.iterations,
         cold.run.iterations
-    );
-    assert!(
-        !warm.run.warnings.iter().any(|w| w.contains("solved again")),
-        "{:?}",
-        warm.run.warnings
     );
 }

@@ -220,20 +220,27 @@ impl CrossCheck {
                 ..back
             }
         } else {
-            let outcome = match back.objective_rel_diff.zip(back.max_dqdot) {
-                Some((rel, dqdot)) => format!(
-                    "{} ({rel:.1e} from it in the objective, {dqdot:.1e} in q̇)",
-                    back.verdict
-                ),
-                None => back.verdict.clone(),
-            };
             CrossCheck {
                 reading: format!(
-                    "{}; {} from {}'s solution: {outcome}",
-                    self.reading, back.backend, back.from
+                    "{}; {} from {}'s solution: {}",
+                    self.reading,
+                    back.backend,
+                    back.from,
+                    back.outcome()
                 ),
                 ..self
             }
+        }
+    }
+
+    /// Its verdict, with how far it ended from the solution it started at.
+    fn outcome(&self) -> String {
+        match self.objective_rel_diff.zip(self.max_dqdot) {
+            Some((rel, dqdot)) => format!(
+                "{} ({rel:.1e} from it in the objective, {dqdot:.1e} in q̇)",
+                self.verdict
+            ),
+            None => self.verdict.clone(),
         }
     }
 
@@ -255,17 +262,11 @@ impl CrossCheck {
                 ..tight
             }
         } else {
-            let outcome = match tight.objective_rel_diff.zip(tight.max_dqdot) {
-                Some((rel, dqdot)) => format!(
-                    "{} ({rel:.1e} from it in the objective, {dqdot:.1e} in q̇)",
-                    tight.verdict
-                ),
-                None => tight.verdict.clone(),
-            };
             CrossCheck {
                 reading: format!(
-                    "{}; with its tolerance at {tolerance:.0e}: {outcome}",
-                    self.reading
+                    "{}; with its tolerance at {tolerance:.0e}: {}",
+                    self.reading,
+                    tight.outcome()
                 ),
                 ..self
             }
