@@ -354,14 +354,30 @@ pub fn solve_case_from(case: &Case, start: Option<&Solved>) -> Result<Solved, Er
         let observer: &mut dyn nlp::Observer = &mut interruptible;
         let s = match &duals {
             Some(m) => {
-                let tried = solver.solve_warm(&problem, &warm_options, observer, m)?;
+                let mut progress = WarmProgress {
+                    inner: &mut *observer,
+                    watch: case.backend == crate::Backend::Sqp,
+                    first: f64::NAN,
+                    best: f64::INFINITY,
+                    gave_up: false,
+                };
+                let tried = solver.solve_warm(&problem, &warm_options, &mut progress, m)?;
+                let (gave_up, first, best) = (progress.gave_up, progress.first, progress.best);
                 if tried.status.kind.is_success() || crate::interrupt::requested() {
                     tried
                 } else {
-                    notes.push(format!(
-                        "the start with the coarse grid's multipliers ended {} after {} iterations; solved again from its primal values (the iterations and times count both)",
-                        tried.status.kind.as_str(), tried.iterations
-                    ));
+                    notes.push(if gave_up {
+                        format!(
+                            "the start with the coarse grid's multipliers made no progress (its dual infeasibility {best:.1e} at best in {} iterations, from {first:.1e}); solved again from its primal values (the iterations and times count both)",
+                            tried.iterations
+                        )
+                    } else {
+                        format!(
+                            "the start with the coarse grid's multipliers ended {} after {} iterations; solved again from its primal values (the iterations and times count both)",
+                            tried.status.kind.as_str(),
+                            tried.iterations
+                        )
+                    });
                     let mut again = solver.solve_observed(&problem, &options, observer)?;
                     again.iterations += tried.iterations;
                     again.wall_time += tried.wall_time;
@@ -511,6 +527,53 @@ pub fn converged(status: &str) -> bool {
 /// and 2048, the horizontal arms 1 to 3, the jump 13 and 14 and the muscle
 /// arm 10 to 14 at 128 and 512.
 const WARM_ATTEMPT_ITERATIONS: usize = 25;
+
+/// Iterations of the SQP's start with multipliers within which its dual
+/// infeasibility must fall below [`WARM_PROGRESS`] times the start's.
+/// Where the coarse multipliers fit, it falls by two orders or more in one
+/// or two iterations (the sagittal arm's α_cc from 26 to 6.5e-3 and
+/// 2.6e-6 at N_t = 128, the jump's from 2e7 to 4.5e3 and 3.5e2, the muscle
+/// arm's α_ct from 0.25 to 5.7e-6, weightlifting α_ct from 33 to 0.16 and
+/// 8.2e-4, the small horizontal arm's α_qj from 9.1 to 3.0e-4); on the
+/// consistent gait, whose optimum moves with the grid, it stayed at 2.3e4
+/// for all 25 iterations of [`WARM_ATTEMPT_ITERATIONS`], each a whole QP
+/// (`bench --backend sqp --grid 32,128 --continuation --option
+/// sqp:print_level=1`).
+const WARM_PROGRESS_ITERATIONS: usize = 5;
+
+/// See [`WARM_PROGRESS_ITERATIONS`].
+const WARM_PROGRESS: f64 = 1e-2;
+
+/// The observer of a start with multipliers: passes every iteration on,
+/// and where `watch` is set stops the solve once [`WARM_PROGRESS_ITERATIONS`]
+/// iterations have not brought the dual infeasibility below
+/// [`WARM_PROGRESS`] times the start's (`gave_up`).
+struct WarmProgress<'a> {
+    inner: &'a mut dyn nlp::Observer,
+    watch: bool,
+    first: f64,
+    best: f64,
+    gave_up: bool,
+}
+
+impl nlp::Observer for WarmProgress<'_> {
+    fn on_iteration(&mut self, info: &nlp::IterInfo) -> std::ops::ControlFlow<()> {
+        let flow = self.inner.on_iteration(info);
+        let dual = info.dual_infeasibility;
+        if !self.watch || flow.is_break() || !dual.is_finite() {
+            return flow;
+        }
+        if self.first.is_nan() {
+            self.first = dual;
+        }
+        self.best = self.best.min(dual);
+        if info.iteration >= WARM_PROGRESS_ITERATIONS && self.best > WARM_PROGRESS * self.first {
+            self.gave_up = true;
+            return std::ops::ControlFlow::Break(());
+        }
+        flow
+    }
+}
 
 /// `x` rounded up to two significant digits.
 fn round_up(x: f64) -> f64 {

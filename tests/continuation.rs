@@ -77,11 +77,38 @@ fn a_warm_fine_solve_matches_the_cold_one_in_fewer_iterations() {
 #[test]
 #[cfg(feature = "ipopt")]
 fn a_misleading_warm_start_falls_back_to_the_primal_values() {
+    let warm = misleading_warm_start(optcon::Backend::Ipopt);
+    assert!(
+        warm.run.warnings.iter().any(|w| w.contains("ended")),
+        "{:?}",
+        warm.run.warnings
+    );
+}
+
+/// The SQP, each of whose iterations solves a whole QP, gives the start
+/// with multipliers 5 iterations to cut its dual infeasibility a
+/// hundredfold (it stays at 2.3e4 here), not 25.
+#[test]
+fn the_sqp_gives_up_a_misleading_warm_start_early() {
+    let warm = misleading_warm_start(optcon::Backend::Sqp);
+    assert!(
+        warm.run
+            .warnings
+            .iter()
+            .any(|w| w.contains("made no progress") && w.contains("in 5 iterations")),
+        "{:?}",
+        warm.run.warnings
+    );
+}
+
+/// The consistent gait's α_ct at N_t = 128 with `backend`, started from its
+/// solution at 32: it falls back to the primal values, says so, and ends
+/// at the cold solve's objective.
+fn misleading_warm_start(backend: optcon::Backend) -> optcon::Solved {
     let m = model("gait_consistent");
-    let b = optcon::Backend::Ipopt;
     let ct = |nt| Case {
         criterion: Criterion::Ct,
-        ..case(&m, b, nt)
+        ..case(&m, backend, nt)
     };
     let coarse = solve_case(&ct(32)).unwrap();
     let cold = solve_case(&ct(128)).unwrap();
@@ -96,6 +123,7 @@ fn a_misleading_warm_start_falls_back_to_the_primal_values() {
         "{:?}",
         warm.run.warnings
     );
+    warm
 }
 
 /// At N_t = 2048 the equilibrium rows cannot be evaluated to 1e-8 N m: the
