@@ -425,6 +425,9 @@ pub(crate) fn solve(kkt: &mut Kkt, qp: &QpProblem, tol: f64, max_iter: usize) ->
     }
 
     centre_narrow(&mut y, &mut zl, &mut zu, &lo, &up, &has_lo, &has_up);
+    // Multipliers diverge where they grow far beyond their start, not
+    // where they start large (a Hessian shifted by 1e10 starts them there).
+    let lambda_start = lambda.iter().fold(1.0f64, |a, l| a.max(l.abs()));
     let (mut rd, mut rp) = (vec![0.0; total], vec![0.0; m]);
     // The distances to the bounds are kept as variables of their own, not
     // recomputed as y − lo: a variable within its bound's rounding unit
@@ -604,7 +607,9 @@ pub(crate) fn solve(kkt: &mut Kkt, qp: &QpProblem, tol: f64, max_iter: usize) ->
             ));
             break;
         }
-        if lambda.iter().any(|l| l.abs() > 1e12) || !(rd_norm + rp_norm + mu).is_finite() {
+        if lambda.iter().any(|l| l.abs() > 1e12 * lambda_start)
+            || !(rd_norm + rp_norm + mu).is_finite()
+        {
             failure =
                 Some("multipliers diverge: the linearised constraints look inconsistent".into());
             break;
@@ -919,6 +924,40 @@ mod tests {
         assert!(r.failure.is_none(), "{:?}", r.failure);
         assert!(
             (r.d[0] - 1.5).abs() < 1e-8 && (r.d[1] - 0.5).abs() < 1e-8,
+            "{r:?}"
+        );
+    }
+
+    #[test]
+    fn large_multipliers_from_the_start_are_no_divergence() {
+        // min ½ 1e14 (d0² + d1²) s.t. d0 + d1 = 2, 0 ≤ d ≤ 10: d = (1, 1)
+        // with λ = 1e14 at the optimum and near it from Mehrotra's start.
+        // (The divergence test was absolute, |λ| > 1e12, and failed this QP
+        // at its start point; the high jump with T = 0.4 s at N_t = 128,
+        // whose Hessian was shifted by up to 1e10, took 68 SQP iterations
+        // with it and 20 without.)
+        let qp = QpProblem {
+            grad: &[0.0, 0.0],
+            c: &[-2.0],
+            d_lo: &[0.0; 2],
+            d_up: &[10.0; 2],
+            r_lo: &[0.0],
+            r_up: &[0.0],
+            elastic: None,
+            row_tol: None,
+        };
+        let r = run(
+            &[(0, 0), (1, 1)],
+            &[1e14, 1e14],
+            &[(0, 0), (0, 1)],
+            &[1.0, 1.0],
+            2,
+            1,
+            &qp,
+        );
+        assert!(r.failure.is_none(), "{:?}", r.failure);
+        assert!(
+            (r.d[0] - 1.0).abs() < 1e-8 && (r.d[1] - 1.0).abs() < 1e-8,
             "{r:?}"
         );
     }
