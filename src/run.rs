@@ -530,8 +530,8 @@ const WARM_ATTEMPT_ITERATIONS: usize = 25;
 
 /// Iterations of the SQP's start with multipliers within which its dual
 /// infeasibility must fall below [`WARM_PROGRESS`] times the start's.
-/// Where the coarse multipliers fit, it falls by two orders or more in one
-/// or two iterations (the sagittal arm's α_cc from 26 to 6.5e-3 and
+/// Where the coarse multipliers fit, it falls by a factor of 200 or more
+/// in the first iteration (the sagittal arm's α_cc from 26 to 6.5e-3 and
 /// 2.6e-6 at N_t = 128, the jump's from 2e7 to 4.5e3 and 3.5e2, the muscle
 /// arm's α_ct from 0.25 to 5.7e-6, weightlifting α_ct from 33 to 0.16 and
 /// 8.2e-4, the small horizontal arm's α_qj from 9.1 to 3.0e-4); on the
