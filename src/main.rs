@@ -348,6 +348,10 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 "{} {} {}: {} ({}) after {} iterations in {:.3} s; objective {:.6e}, max violation {:.1e}",
                 r.model, r.criterion, r.backend, r.status, r.raw_status, r.iterations, r.wall_s, r.objective, r.max_violation
             );
+            // Why a solve failed, in the backend's words (as the bench prints it).
+            if !r.succeeded() && !r.status_message.is_empty() {
+                println!("  {}", r.status_message);
+            }
             println!(
                 "  Pi_cc {:.4e}  Pi_ct {:.4e}  Pi_qj {:.4e}  Pi_qa {:.4e}  Pi_qv {:.4e}  ||c||_T {:.4}",
                 r.costs.cc, r.costs.ct, r.costs.qj, r.costs.qa, r.costs.qv, r.force_norm

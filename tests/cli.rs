@@ -568,6 +568,45 @@ fn a_time_limit_ends_with_its_status_and_the_last_iterate_written() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
+/// A failed solve says why, in the backend's words: the SQP stalled at the
+/// jerk criterion's round-off floor on the small horizontal arm at
+/// N_t = 512.
+#[test]
+fn a_failed_solve_prints_its_reason() {
+    let dir = std::env::temp_dir().join(format!("optcon-stalled-{}", std::process::id()));
+    std::fs::remove_dir_all(&dir).ok();
+    let out = optcon()
+        .args([
+            "solve",
+            "arm_horizontal_small",
+            "--criterion",
+            "qj",
+            "--backend",
+            "sqp",
+            "--nt",
+            "512",
+            "--nk",
+            "513",
+            "--quiet",
+            "--out",
+            dir.to_str().unwrap(),
+        ])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(1), "{text}");
+    assert!(
+        text.contains("numerical_error (stalled)")
+            && text.contains(&format!(
+                "\n  {} feasible iterations without progress",
+                sqp::STALL_ITER
+            )),
+        "{text}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
 #[test]
 fn compare_cross_checks_a_disagreement_from_the_better_solution() {
     let dir = std::env::temp_dir().join(format!("optcon-cli-cross-{}", std::process::id()));
