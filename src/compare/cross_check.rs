@@ -332,8 +332,10 @@ pub fn cross_check<S>(
             })
         };
         let first = cs[k].pairs[j].verdict.clone();
+        // The pair's objectives agree and only the states part: a flat optimum.
+        let flat = cs[k].pairs[j].objective_rel_diff <= tol.objective;
         let check = match (find(&worse), find(&better)) {
-            (Some(w), Some(b)) => examine(w, b, &run_of, &first, tol, &tightened, &mut solve),
+            (Some(w), Some(b)) => examine(w, b, &run_of, &first, flat, tol, &tightened, &mut solve),
             _ => CrossCheck::not_run(&better, &worse, "its runs are not among those given"),
         };
         cs[k].pairs[j].cross_check = Some(check);
@@ -342,13 +344,16 @@ pub fn cross_check<S>(
 
 /// The worse solve `w` solved again from the better one's (`b`) solution,
 /// and, where it left that solution without ending lower, once more at
-/// its tightened tolerance (see [`cross_check`]); `first` is the pair's
-/// verdict from the common start.
+/// its tightened tolerance, and on a flat optimum (`flat`) with `b`'s
+/// backend from `w`'s solution (see [`cross_check`]); `first` is the
+/// pair's verdict from the common start.
+#[allow(clippy::too_many_arguments)]
 fn examine<S>(
     w: &S,
     b: &S,
     run_of: &impl Fn(&S) -> &Run,
     first: &str,
+    flat: bool,
     tol: &Tolerances,
     tightened: &impl Fn(&S) -> Option<f64>,
     solve: &mut impl FnMut(&S, &S, Option<f64>) -> Result<Run, String>,
@@ -379,10 +384,9 @@ fn examine<S>(
         },
         None => check,
     };
-    // Where the pair's objectives agree and only the states part (a flat
-    // optimum), "better" is a matter of digits below the tolerance: the
-    // better backend is solved from the worse one's solution too.
-    let flat = differences(run_of(w), from, tol).0 <= tol.objective;
+    // On a flat optimum "better" is a matter of digits below the
+    // tolerance: the better backend is solved from the worse one's
+    // solution too.
     if check.verdict != "disagree" || !flat {
         return check;
     }
@@ -431,6 +435,19 @@ mod tests {
     use super::super::{compare_all, markdown_report, text_report};
     use super::*;
 
+    /// `runs` compared by the default tolerances and cross-checked with
+    /// `tightened` and `solve` (see [`cross_check`]).
+    fn checked(
+        runs: &[Run],
+        tightened: impl Fn(&Run) -> Option<f64>,
+        solve: impl FnMut(&Run, &Run, Option<f64>) -> Result<Run, String>,
+    ) -> Vec<Comparison> {
+        let tol = Tolerances::default();
+        let mut cs = compare_all(runs, &tol);
+        cross_check(&mut cs, runs, |r| r, &tol, tightened, solve);
+        cs
+    }
+
     #[test]
     fn a_cross_check_solves_the_worse_backend_again_from_the_better_solution() {
         let ipopt = run("ipopt", "solved", 2.0, 0.0, vec![0.0; 4]);
@@ -438,7 +455,7 @@ mod tests {
         let nlopt = run("nlopt", "time_limit", 9.0, 0.5, vec![0.3; 4]);
         let runs = [ipopt.clone(), sqp.clone(), nlopt.clone()];
         let tol = Tolerances::default();
-        let mut cs = compare_all(&runs, &tol);
+        let cs = compare_all(&runs, &tol);
         // ipopt (the reference) is worse than sqp and better than nlopt,
         // which failed: each pair has its worse backend solved again.
         assert_eq!(
@@ -449,11 +466,8 @@ mod tests {
             ]
         );
         let mut asked = Vec::new();
-        cross_check(
-            &mut cs,
+        let cs = checked(
             &runs,
-            |r| r,
-            &tol,
             |_| None,
             |worse, better, _| {
                 asked.push((worse.backend.clone(), better.backend.clone()));
@@ -498,13 +512,9 @@ mod tests {
         // At the case's tolerance ipopt leaves sqp's point and stops 6e-6
         // higher; at 1e-10 it reaches it, or (`reaches` false) stays off.
         for reaches in [true, false] {
-            let mut cs = compare_all(&runs, &tol);
             let mut asked = Vec::new();
-            cross_check(
-                &mut cs,
+            let cs = checked(
                 &runs,
-                |r| r,
-                &tol,
                 |w| (w.backend == "ipopt").then_some(1e-10),
                 |worse, _, tolerance| {
                     asked.push(tolerance);
@@ -548,13 +558,9 @@ mod tests {
             (true, 2.0 * (1.0 + 1e-8), 1e-3, 2),
             (true, 2.0 * (1.0 - 6e-6), 0.0, 1),
         ] {
-            let mut cs = compare_all(&runs, &tol);
             let mut solves = 0;
-            cross_check(
-                &mut cs,
+            checked(
                 &runs,
-                |r| r,
-                &tol,
                 |_| kkt.then_some(1e-10),
                 |worse, _, _| {
                     solves += 1;
@@ -575,14 +581,9 @@ mod tests {
         let runs = [ipopt.clone(), nlopt.clone()];
         let tol = Tolerances::default();
         for stays in [true, false] {
-            let mut cs = compare_all(&runs, &tol);
-            assert_eq!(cs[0].pairs[0].verdict, "disagree");
             let mut asked = Vec::new();
-            cross_check(
-                &mut cs,
+            let cs = checked(
                 &runs,
-                |r| r,
-                &tol,
                 |w| (w.backend == "ipopt").then_some(1e-10),
                 |worse, better, tolerance| {
                     asked.push((worse.backend.clone(), better.backend.clone(), tolerance));
@@ -595,6 +596,7 @@ mod tests {
                     })
                 },
             );
+            assert_eq!(cs[0].pairs[0].verdict, "disagree");
             let (i, n) = ("ipopt".to_string(), "nlopt".to_string());
             assert_eq!(
                 asked,
@@ -729,15 +731,7 @@ mod tests {
         // A solve that cannot run is a failed cross-check with the reason.
         let b = run("nlopt", "time_limit", 3.0, 0.5, vec![0.0; 4]);
         let runs = [from.clone(), b];
-        let mut cs = compare_all(&runs, &tol);
-        cross_check(
-            &mut cs,
-            &runs,
-            |r| r,
-            &tol,
-            |_| Some(1e-10),
-            |_, _, _| Err("no memory".into()),
-        );
+        let cs = checked(&runs, |_| Some(1e-10), |_, _, _| Err("no memory".into()));
         let x = cs[0].pairs[0].cross_check.as_ref().unwrap();
         assert_eq!((&x.verdict[..], &x.status[..]), ("failed", "not run"));
         assert!(
