@@ -70,7 +70,7 @@ use nlp::{
 };
 use sparse::Kind;
 
-pub use solve::{Exit, QpSolver, Settings, Stall, DEFAULT_LINEAR_SOLVER, STALL_ITER};
+pub use solve::{Exit, QpSolver, Settings, DEFAULT_LINEAR_SOLVER, STALL_ITER};
 
 /// The backend's name, also its key in [`nlp::Options::native`].
 pub const BACKEND_NAME: &str = "sqp";

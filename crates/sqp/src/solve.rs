@@ -104,7 +104,7 @@ const RESTORATION_TRY_ITER: usize = 50;
 const ACTIVE_MAX_ITER: usize = 5;
 
 /// Feasible iterations in a row without progress after which a solve ends
-/// as stalled ([`Stall`]). Over the 22 thesis cases, the sagittal arm's
+/// as stalled (`Stall`). Over the 22 thesis cases, the sagittal arm's
 /// α_cc at N_t = 64 … 1024 and the consistent gait's α_ct at 64 … 512 the
 /// longest run of iterations without the KKT error halving was 12 (the
 /// muscle arm's α_ct), feasible or not; weightlifting α_cc went 136
@@ -125,7 +125,7 @@ const STALL_OBJECTIVE: f64 = 1e-8;
 /// round-off exceeds the tolerance, the KKT error cannot fall below it,
 /// and the steps, as small as that round-off, change nothing.
 #[derive(Debug, Clone)]
-pub struct Stall {
+pub(crate) struct Stall {
     record: f64,
     since: usize,
     f_min: f64,
@@ -147,7 +147,7 @@ impl Stall {
     /// Takes an iterate's KKT error and objective, `feasible` where it
     /// meets the constraint tolerance outside restoration; `true` once the
     /// solve has stalled.
-    pub fn stalled(&mut self, error: f64, objective: f64, feasible: bool) -> bool {
+    pub(crate) fn stalled(&mut self, error: f64, objective: f64, feasible: bool) -> bool {
         if !feasible || error < 0.5 * self.record {
             self.record = self.record.min(error);
             self.since = 0;
@@ -162,7 +162,7 @@ impl Stall {
     }
 
     /// The lowest KKT error reached.
-    pub fn record(&self) -> f64 {
+    pub(crate) fn record(&self) -> f64 {
         self.record
     }
 }
@@ -300,8 +300,8 @@ pub enum Exit {
     EvaluationError,
     /// The observer asked to stop.
     UserStop,
-    /// Feasible iterates made no progress for [`STALL_ITER`] iterations
-    /// (see [`Stall`]).
+    /// Feasible iterates made no progress for [`STALL_ITER`] iterations:
+    /// the KKT error did not halve and the objective stayed put.
     Stalled,
 }
 
