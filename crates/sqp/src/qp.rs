@@ -931,9 +931,8 @@ mod tests {
     #[test]
     fn large_multipliers_from_the_start_are_no_divergence() {
         // min ½ 1e14 (d0² + d1²) s.t. d0 + d1 = 2, 0 ≤ d ≤ 10: d = (1, 1)
-        // with λ = 1e14 at the optimum and near it from Mehrotra's start.
-        // (The divergence test was absolute, |λ| > 1e12, and failed this QP
-        // at its start point; the high jump with T = 0.4 s at N_t = 128,
+        // with λ = 1e14 at the optimum. (The divergence test was absolute,
+        // |λ| > 1e12, and failed this QP; the high jump with T = 0.4 s at N_t = 128,
         // whose Hessian was shifted by up to 1e10, took 68 SQP iterations
         // with it and 20 without.)
         let qp = QpProblem {
