@@ -150,6 +150,16 @@ fn the_cases_that_blocked_the_pivoting_default_end_solved_on_it() {
     );
 }
 
+/// Cold at N_t = 128 the high jump's first restoration steps (|d| near
+/// 1e3) lead to iterates whose Lagrangian takes a shift of 1e9 to 1e10 to
+/// be convex; under it the step QPs stalled, and the solve ended
+/// infeasible after 302 iterations. The objective's Hessian takes its
+/// place there (`OBJECTIVE_HESSIAN_SHIFT` in the sqp crate): 12 iterations.
+#[test]
+fn the_high_jump_solves_cold_at_n_t_128() {
+    check("high_jump", Criterion::Ct, 128, 30);
+}
+
 /// The jerk criterion's weights grow as 1/h⁵: on the small horizontal arm at
 /// N_t = 512 the SQP reaches the optimum in a few iterations, and then its
 /// dual error sits at a round-off floor near 2e-5 with steps of 1e-9. It
