@@ -1306,17 +1306,37 @@ fn convexify(
         matches!(kkt.factor_for_inertia(&sigma, relax, static_rows), Ok(i) if i.positive == n && i.negative == m)
     };
     let (last_rho, last_shift) = (last.rho, last.shift);
-    // Try a smaller augmentation than last time first, so ρ can come down.
-    let mut rho = (last_rho / 10.0).max(RHO_MIN);
-    while rho <= RHO_MAX {
-        if pd(kkt, rho, 0.0, &relax, None) {
-            return Ok(Convexity {
-                rho,
-                shift: 0.0,
-                null_space: false,
-            });
+    let ladder = |kkt: &mut Kkt, from: f64, to: f64| {
+        let mut rho = from;
+        while rho <= to {
+            if pd(kkt, rho, 0.0, &relax, None) {
+                return Some(rho);
+            }
+            rho *= 10.0;
         }
-        rho *= 10.0;
+        None
+    };
+    let passed = |rho| {
+        Ok(Convexity {
+            rho,
+            shift: 0.0,
+            null_space: false,
+        })
+    };
+    // Try a smaller augmentation than last time first, so ρ can come down.
+    // Where the null-space test passed last time (no ρ up to RHO_MAX did),
+    // only ρ = RHO_MIN is tried before that test, and the rest of ρ's
+    // range only where it fails: on the fine grids the test passes again
+    // and again, and the six factorisations of ρ = 1e1 … 1e6 that fail
+    // before it are saved (the sagittal arm's α_cc at N_t = 2048 took 285
+    // factorisations instead of 315, the consistent gait at 2048 449
+    // instead of 491, with the same iterates; `bench --backend sqp`, with
+    // `--grid 32,64,128,256,512,1024,2048`; the thesis cases too, with
+    // 5 562 factorisations instead of 5 596).
+    let first = (last_rho / 10.0).max(RHO_MIN);
+    let skip = last.null_space;
+    if let Some(rho) = ladder(kkt, first, if skip { first } else { RHO_MAX }) {
+        return passed(rho);
     }
     let null_space: Vec<f64> = (0..m)
         .map(|i| if inequality[i] { relax[i] } else { 0.0 })
@@ -1336,7 +1356,12 @@ fn convexify(
             null_space: true,
         });
     }
-    rho = RHO_MAX;
+    if skip {
+        if let Some(rho) = ladder(kkt, 10.0 * first, RHO_MAX) {
+            return passed(rho);
+        }
+    }
+    let rho = RHO_MAX;
     let mut shift = if last_shift > 0.0 {
         (last_shift / 3.0).max(1e-20)
     } else {
