@@ -1688,7 +1688,13 @@ mod tests {
     /// variable and `B` couples all three, so the ordering eliminates the
     /// row first.
     fn convexified(b: [f64; 3], j: f64) -> (f64, f64, bool) {
-        let results: Vec<(f64, f64, bool)> = Kind::available()
+        convexified_after(b, j, Convexity::START).0
+    }
+
+    /// `convexified` after the convexity `last` at the last iterate; also
+    /// returns the factorisations it took.
+    fn convexified_after(b: [f64; 3], j: f64, last: Convexity) -> ((f64, f64, bool), usize) {
+        let results: Vec<((f64, f64, bool), usize)> = Kind::available()
             .into_iter()
             .map(|kind| {
                 let mut kkt = Kkt::new(
@@ -1702,17 +1708,18 @@ mod tests {
                 )
                 .unwrap();
                 let e = 0.01;
-                convexify(
+                let found = convexify(
                     &mut kkt,
                     &[b[0], e, e, b[1], e, b[2]],
                     &[j],
                     &[false; 3],
                     &[false],
                     &[false],
-                    Convexity::START,
+                    last,
                 )
                 .map(|c| (c.rho, c.shift, c.null_space))
-                .unwrap()
+                .unwrap();
+                (found, kkt.factorizations)
             })
             .collect();
         assert!(results.iter().all(|r| *r == results[0]), "{results:?}");
@@ -1735,6 +1742,27 @@ mod tests {
             rho > 1.0 && rho <= RHO_MAX && shift == 0.0 && !null_space,
             "{rho} {shift}"
         );
+    }
+
+    #[test]
+    fn after_a_pass_on_the_null_space_its_test_comes_right_after_the_least_augmentation() {
+        let on_null_space = Convexity {
+            rho: RHO_MIN,
+            shift: 0.0,
+            null_space: true,
+        };
+        // Convex on the null space again: ρ = 1 and the test, not ρ = 1 … 1e6 first.
+        let (cold, cold_work) = convexified_after([-1.0, 1.0, 1.0], 1e-4, Convexity::START);
+        let (warm, warm_work) = convexified_after([-1.0, 1.0, 1.0], 1e-4, on_null_space);
+        assert_eq!(cold, (RHO_MIN, 0.0, true));
+        assert_eq!(warm, cold);
+        assert_eq!(cold_work, 8);
+        assert_eq!(warm_work, 2);
+        // Not convex there any more: the same augmentation and shift as cold.
+        let (cold, _) = convexified_after([1.0, -1.0, 1.0], 1e-4, Convexity::START);
+        let (warm, _) = convexified_after([1.0, -1.0, 1.0], 1e-4, on_null_space);
+        assert_eq!(warm, cold);
+        assert!(cold.0 == RHO_MAX && cold.1 > 1.0 && !cold.2, "{cold:?}");
     }
 
     #[test]
