@@ -1269,8 +1269,10 @@ impl Convexity {
 /// convex on the null space, and the QP is solved without a shift, its
 /// `B̃` indefinite elsewhere (the pivots' signs are the inertia whatever
 /// the order, by Sylvester's law, wherever the unpivoted LDLᵀ exists).
-/// Only where that fails too does `δ` follow Ipopt's schedule. Leaves the
-/// base at `B̃`.
+/// Only where that fails too does `δ` follow Ipopt's schedule. Where the
+/// null-space test passed at the last iterate, it comes right after
+/// ρ = `RHO_MIN` (the rest of ρ's range follows only where it fails).
+/// Leaves the base at `B̃`.
 ///
 /// The null-space test is not the first: its KKT matrices are not
 /// quasi-definite, and with it first the muscle arm's α_ct and the gait
