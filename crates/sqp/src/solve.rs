@@ -562,7 +562,9 @@ pub(crate) fn solve(
         }
     }
     let mut hess = vec![0.0; nnz_h];
-    let mut hess_f = vec![0.0; nnz_h];
+    // The objective's Hessian, filled (and allocated) only where the
+    // Lagrangian's needs a large shift (see OBJECTIVE_HESSIAN_SHIFT).
+    let mut hess_f: Vec<f64> = Vec::new();
     let theta_floor = 1e-2 * settings.tol * (m.max(1) as f64);
     let mut filter = Filter::new(violation(&s.c, &r_lo, &r_up).1, theta_floor);
     let mut acceptable_streak = 0usize;
@@ -773,6 +775,7 @@ pub(crate) fn solve(
             // the smaller shift.
             let mut objective_hessian = false;
             if last_convex.shift > OBJECTIVE_HESSIAN_SHIFT {
+                hess_f.resize(nnz_h, 0.0);
                 eval_or_fail!(eval.hessian(&s.x, &vec![0.0; m], &mut hess_f));
                 match convexify(
                     &mut kkt,
