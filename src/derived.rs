@@ -170,6 +170,37 @@ pub fn derive(
         d.series.com.push(c, cv);
     }
 
+    // A joint that turns through a whole revolution: no body moves so, but
+    // where no bound holds its angle an optimum may: weightlifting's α_cc
+    // turns the upper arm relative to the body from 3.49 to 44.08 rad on
+    // the SQP's optimum, the forearm relative to the upper arm from −32.13
+    // to 7.37 rad on Ipopt's (`bench --backend ipopt,sqp --model
+    // weightlifting`).
+    for (k, seg) in chain.segments.iter().enumerate() {
+        let (lo, hi) = d
+            .series
+            .joint_angles
+            .iter()
+            .map(|a| a[k])
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), a| {
+                (lo.min(a), hi.max(a))
+            });
+        if hi - lo >= std::f64::consts::TAU {
+            let angle = match k {
+                0 => format!("the {}'s angle", seg.name),
+                _ => format!(
+                    "the {}'s angle relative to the {}",
+                    seg.name,
+                    chain.segments[k - 1].name
+                ),
+            };
+            d.warnings.push(format!(
+                "{angle} turns through {:.1} revolutions ({lo:.2} to {hi:.2} rad): no body moves so; a restriction on it ([[problem.restriction]]) rules such optima out",
+                (hi - lo) / std::f64::consts::TAU
+            ));
+        }
+    }
+
     // Actuators: peak torques, muscle forces, moments and shares.
     let control = |k: usize, c: usize| z[g.c(k, c)];
     for (c, name) in act.names.iter().enumerate() {

@@ -145,6 +145,24 @@ fn the_jump_reports_liftoff_and_the_ground_force() {
 }
 
 #[test]
+fn a_joint_that_turns_through_a_revolution_is_reported() {
+    // As posed (no bound on any angle), weightlifting's α_cc optimum from
+    // the default start turns an arm joint through more than a revolution
+    // with both backends measured (Ipopt's forearm relative to the upper arm
+    // from −32.13 to 7.37 rad, the SQP's upper arm relative to the body from
+    // 3.49 to 44.08); the sagittal arm's bounded elbow does not.
+    let turned = |s: &Solved| s.run.warnings.iter().any(|w| w.contains("revolutions"));
+    for s in solve("weightlifting", Criterion::Cc, None, 1) {
+        assert!(s.run.succeeded(), "{}", s.run.status);
+        assert!(turned(&s), "{:?}", s.run.warnings);
+    }
+    for s in solve("arm_sagittal", Criterion::Cc, None, 1) {
+        assert!(s.run.succeeded(), "{}", s.run.status);
+        assert!(!turned(&s), "{:?}", s.run.warnings);
+    }
+}
+
+#[test]
 fn a_degenerate_weightlifting_optimum_is_reported() {
     // With the final velocities free, five torques can meet the five final
     // positions while constant: Π_ct = 0. The single start finds a local
