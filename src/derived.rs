@@ -170,12 +170,13 @@ pub fn derive(
         d.series.com.push(c, cv);
     }
 
-    // A joint that turns through a whole revolution: no body moves so, but
-    // where no bound holds its angle an optimum may: weightlifting's α_cc
-    // turns the upper arm relative to the body from 3.49 to 44.08 rad on
-    // the SQP's optimum, the forearm relative to the upper arm from −32.13
-    // to 7.37 rad on Ipopt's (`bench --backend ipopt,sqp --model
-    // weightlifting`).
+    // A joint that turns through a whole revolution (judged at the
+    // stations): no body moves so, but where no bound holds its angle an
+    // optimum may: weightlifting's α_cc turns the upper arm relative to the
+    // body from 3.49 to 44.08 rad on the SQP's optimum, the forearm
+    // relative to the upper arm from −32.13 to 7.37 rad on Ipopt's (`bench
+    // --backend ipopt,sqp --model weightlifting --option
+    // ipopt:bound_relax_factor=0`).
     for (k, seg) in chain.segments.iter().enumerate() {
         let (lo, hi) = d
             .series
