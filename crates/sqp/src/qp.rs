@@ -109,6 +109,31 @@ const STUCK_STEPS: usize = 5;
 /// 2048 in 15 SQP iterations instead of 12, and 15 in 14 (vendor-notes.md).
 const SLOW_ROWS_AFTER: usize = 20;
 
+/// Iterations after which a QP that is not elastic and has removed less
+/// than [`STALLED_ROWS_REMOVED`] of its rows' residual is called
+/// inconsistent, before [`SLOW_ROWS_AFTER`]. The sagittal arm's first step
+/// QPs are blocked from their first step (at N_t = 2048 the first removed
+/// 1 % of its residual in 20 iterations, at steps near α = 1e-3), and each
+/// ran 20 iterations before restoration took over. With 8, 10 or 12 the
+/// 22 thesis cases (`bench --backend sqp`) and the sagittal arm's α_cc and
+/// the consistent gait's α_ct at N_t = 32 … 2048 (`--grid`) kept every
+/// iterate (the same iterations and objectives, to the bit), with 5 190,
+/// 5 282 and 5 346 factorisations on the thesis cases instead of 5 562;
+/// with 10 the arm's grid took 1 753 instead of 1 833 (the gait's the
+/// same, 2 064), and every model at N_t = 64, 128, 256 and 512 (`--grid
+/// N`) kept its iterations and objectives with 6 286, 11 453, 5 481 and
+/// 9 817 factorisations instead of 6 496, 11 653, 5 681 and 10 160. With 7
+/// the arm at N_t = 2048 took 8 iterations instead of 9; with 6 the high
+/// jump's T = 0.4 s variant with the ground force ended in a numerical
+/// error, with 5 three of its four cases failed: their first QPs are slow
+/// but consistent. 10 keeps a margin.
+const STALLED_ROWS_AFTER: usize = 10;
+
+/// The least share of its rows' residual a QP must remove in
+/// [`STALLED_ROWS_AFTER`] iterations. (A tenth, with 8 iterations, gave
+/// the same counts as 5 %.)
+const STALLED_ROWS_REMOVED: f64 = 0.05;
+
 /// Iterations over which a QP with its rows met must halve its score (the
 /// largest of its scaled residuals and complementarity) or end as stalled.
 /// Weightlifting α_cc's step QPs stalled at μ near 1e-5, their steps
@@ -582,6 +607,17 @@ pub(crate) fn solve(kkt: &mut Kkt, qp: &QpProblem, tol: f64, max_iter: usize) ->
             first_rp = rp_norm;
         }
         if qp.elastic.is_none()
+            && iterations >= STALLED_ROWS_AFTER
+            && rp_norm > (1.0 - STALLED_ROWS_REMOVED) * first_rp
+            && rp_norm / pnorm > tol
+        {
+            failure = Some(format!(
+                "{STALLED_ROWS_AFTER} iterations removed less than {:.0} % of the rows' residual: the linearised constraints look inconsistent (primal {rp_norm:.1e}, mu {mu:.1e})",
+                100.0 * STALLED_ROWS_REMOVED
+            ));
+            break;
+        }
+        if qp.elastic.is_none()
             && iterations >= SLOW_ROWS_AFTER
             && rp_norm > 0.1 * first_rp
             && rp_norm / pnorm > tol
@@ -1018,6 +1054,31 @@ mod tests {
             "{failure}"
         );
         assert_eq!(r.iterations, SLOW_ROWS_AFTER);
+    }
+
+    #[test]
+    fn rows_the_steps_cannot_move_end_the_qp_before_the_slow_rows_test() {
+        // One row asks for d = 1 where d's box is [0, 1e-3]: every step is
+        // cut at the box, and the residual can fall by 0.1 % at most.
+        let qp = QpProblem {
+            grad: &[0.0],
+            c: &[-1.0],
+            d_lo: &[0.0],
+            d_up: &[1e-3],
+            r_lo: &[0.0],
+            r_up: &[0.0],
+            elastic: None,
+            row_tol: None,
+        };
+        let r = run(&[(0, 0)], &[1.0], &[(0, 0)], &[1.0], 1, 1, &qp);
+        let failure = r.failure.unwrap_or_default();
+        assert!(
+            failure.starts_with(&format!(
+                "{STALLED_ROWS_AFTER} iterations removed less than 5 %"
+            )),
+            "{failure}"
+        );
+        assert_eq!(r.iterations, STALLED_ROWS_AFTER);
     }
 
     #[test]
