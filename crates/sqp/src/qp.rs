@@ -606,24 +606,19 @@ pub(crate) fn solve(kkt: &mut Kkt, qp: &QpProblem, tol: f64, max_iter: usize) ->
         if iterations == 0 {
             first_rp = rp_norm;
         }
-        if qp.elastic.is_none()
-            && iterations >= STALLED_ROWS_AFTER
-            && rp_norm > (1.0 - STALLED_ROWS_REMOVED) * first_rp
-            && rp_norm / pnorm > tol
-        {
+        // Rows that barely move early, or not far enough later, say the
+        // linearisation is inconsistent: (iterations, share of the first
+        // residual still left).
+        let slow_rows = [
+            (STALLED_ROWS_AFTER, 1.0 - STALLED_ROWS_REMOVED),
+            (SLOW_ROWS_AFTER, 0.1),
+        ]
+        .into_iter()
+        .find(|&(after, left)| iterations >= after && rp_norm > left * first_rp);
+        if let (None, Some((after, left)), true) = (qp.elastic, slow_rows, rp_norm / pnorm > tol) {
             failure = Some(format!(
-                "{STALLED_ROWS_AFTER} iterations removed less than {:.0} % of the rows' residual: the linearised constraints look inconsistent (primal {rp_norm:.1e}, mu {mu:.1e})",
-                100.0 * STALLED_ROWS_REMOVED
-            ));
-            break;
-        }
-        if qp.elastic.is_none()
-            && iterations >= SLOW_ROWS_AFTER
-            && rp_norm > 0.1 * first_rp
-            && rp_norm / pnorm > tol
-        {
-            failure = Some(format!(
-                "{SLOW_ROWS_AFTER} iterations removed less than 90 % of the rows' residual: the linearised constraints look inconsistent (primal {rp_norm:.1e}, mu {mu:.1e})"
+                "{after} iterations removed less than {:.0} % of the rows' residual: the linearised constraints look inconsistent (primal {rp_norm:.1e}, mu {mu:.1e})",
+                100.0 * (1.0 - left)
             ));
             break;
         }
