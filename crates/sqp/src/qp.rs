@@ -149,6 +149,31 @@ const STALLED_ROWS_REMOVED: f64 = 0.05;
 /// iterations (`--grid`).
 const STALL_WINDOW: usize = 40;
 
+/// Iterations in a row, with the rows, the average complementarity and
+/// the largest product within the tolerance and the dual residual within
+/// a hundred times it, over which the dual residual must halve, or the
+/// QP ends as stalled (and its best iterate is used, as after
+/// [`STALL_WINDOW`]). The consistent gait's last step QP at
+/// N_t = 2048 met everything but its dual residual by its 25th iteration;
+/// that residual then stayed at 1.2e-9 to 2.5e-9 against a tolerance of
+/// 1e-9, a floor of round-off, while μ fell from 1e-9 to 2.5e-49, until
+/// the stall window ended the QP at its 69th. With 5 the gait at 2048
+/// takes the same 12 SQP iterations to the same objective with 413
+/// factorisations instead of 449; the 22 thesis cases and the sagittal
+/// arm's α_cc at N_t = 32 … 2048 keep their iterations, objectives and
+/// factorisations, and every model at N_t = 64 and 128 its iterations
+/// and objective. Every model at N_t = 64, 128, 256 and 512 took 6 217,
+/// 11 385, 5 451 and 9 683 factorisations instead of 6 286, 11 453, 5 481
+/// and 9 817; three cases took other paths: at N_t = 256 the muscle arm's
+/// α_ct 29 iterations instead of 27 and the sagittal arm's α_qj, a flat
+/// optimum, 26 instead of 22 to 2.9429717 instead of 2.9429684 (Ipopt: a
+/// numerical error at 2.9429691 with `bound_relax_factor=0`), at 512 the sagittal arm's α_qa 20
+/// instead of 18, the other two to their objectives within 1e-6. Without
+/// the bound on the dual residual, the high jump at N_t = 256 took other
+/// paths too, and a window of 10 changed α_qj alike (`bench --backend
+/// sqp`, with `--grid`).
+const DUAL_FLOOR_WINDOW: usize = 5;
+
 /// Iterations over which a QP that is not elastic and whose rows are
 /// unmet must halve its average complementarity, or is called
 /// inconsistent. An interior point that cannot meet its rows holds μ
@@ -497,6 +522,9 @@ pub(crate) fn solve(kkt: &mut Kkt, qp: &QpProblem, tol: f64, max_iter: usize) ->
     let mut scores: Vec<f64> = Vec::new();
     // The average complementarity of every iteration so far.
     let mut mus: Vec<f64> = Vec::new();
+    // The relative dual residual of each iteration since the rows and the
+    // complementarity were met.
+    let mut floor: Vec<f64> = Vec::new();
     loop {
         // Residuals.
         v[..n].copy_from_slice(&y[..n]);
@@ -576,6 +604,26 @@ pub(crate) fn solve(kkt: &mut Kkt, qp: &QpProblem, tol: f64, max_iter: usize) ->
         // enough (below).
         scores.push(score);
         mus.push(mu);
+        // Only the dual residual left, within a hundred times the
+        // tolerance, and it no longer falls: a floor.
+        if rows_met
+            && rp_norm / pnorm <= tol
+            && 10.0 * mu <= tol
+            && worst <= tol
+            && rd_norm / gnorm <= 100.0 * tol
+        {
+            floor.push(rd_norm / gnorm);
+        } else {
+            floor.clear();
+        }
+        if floor.len() > DUAL_FLOOR_WINDOW
+            && floor[floor.len() - 1] > 0.5 * floor[floor.len() - 1 - DUAL_FLOOR_WINDOW]
+        {
+            failure = Some(format!(
+                "stalled: with the rows and the complementarity met, the dual residual fell by less than half in {DUAL_FLOOR_WINDOW} iterations (dual {rd_norm:.1e}, primal {rp_norm:.1e}, mu {mu:.1e})"
+            ));
+            break;
+        }
         if scores.len() > STALL_WINDOW
             && rows_close
             && score > 0.5 * scores[scores.len() - 1 - STALL_WINDOW]
@@ -1127,6 +1175,71 @@ mod tests {
             assert!((r.d[i] + c[i]).abs() <= 1e-5 + 1e-9, "d[{i}] = {}", r.d[i]);
         }
         assert!(r.iterations <= 8, "{} iterations", r.iterations);
+    }
+
+    #[test]
+    fn a_dual_residual_at_its_floor_ends_the_qp_soon() {
+        // min ½dᵀHd + gᵀd over −1 ≤ d ≤ 1, H tridiagonal, asked for a
+        // tolerance below round-off: the bounds and the complementarity
+        // are met, the dual residual stops at its floor, and the QP ends
+        // a few iterations later with the best iterate, not after the
+        // stall window.
+        let n = 8;
+        let mut hess = Vec::new();
+        let mut h = Vec::new();
+        for i in 0..n {
+            hess.push((i, i));
+            h.push(2.3 + 0.1 * i as f64);
+            if i + 1 < n {
+                hess.push((i + 1, i));
+                h.push(-0.7);
+            }
+        }
+        let grad: Vec<f64> = (0..n).map(|i| (1.7 * i as f64).sin() * 3.1).collect();
+        let qp = QpProblem {
+            grad: &grad,
+            c: &[],
+            d_lo: &[-1.0; 8],
+            d_up: &[1.0; 8],
+            r_lo: &[],
+            r_up: &[],
+            elastic: None,
+            row_tol: None,
+        };
+        let tol = 1e-17;
+        let mut kkt = Kkt::new(n, 0, &hess, &[], vec![false; n], &[], Kind::Native).unwrap();
+        kkt.set_base(&h, 0.0, &[], 0.0);
+        let r = solve(&mut kkt, &qp, tol, 200);
+        assert!(r.failure.is_none(), "{:?}", r.failure);
+        let floor = r
+            .trace
+            .iter()
+            .position(|it| it.primal <= tol && 10.0 * it.mu <= tol && it.dual <= 100.0 * tol)
+            .expect("the floor is reached");
+        assert!(r.trace[floor].dual > tol, "{:?}", r.trace[floor]);
+        assert!(
+            r.iterations <= floor + DUAL_FLOOR_WINDOW + 3,
+            "{} iterations, the floor from iteration {floor}",
+            r.iterations
+        );
+        // The solution: stationarity on the free variables, signs on the others.
+        let mut hd = vec![0.0; n];
+        for (&(i, j), &v) in hess.iter().zip(&h) {
+            hd[i] += v * r.d[j];
+            if i != j {
+                hd[j] += v * r.d[i];
+            }
+        }
+        for i in 0..n {
+            let g = hd[i] + grad[i];
+            if r.d[i] > -1.0 + 1e-9 && r.d[i] < 1.0 - 1e-9 {
+                assert!(g.abs() < 1e-12, "d[{i}] = {}: gradient {g}", r.d[i]);
+            } else if r.d[i] <= -1.0 + 1e-9 {
+                assert!(g > -1e-12, "d[{i}] at its lower bound: gradient {g}");
+            } else {
+                assert!(g < 1e-12, "d[{i}] at its upper bound: gradient {g}");
+            }
+        }
     }
 }
 
