@@ -166,9 +166,10 @@ const STALL_WINDOW: usize = 40;
 /// 11 385, 5 451 and 9 683 factorisations instead of 6 286, 11 453, 5 481
 /// and 9 817; three cases took other paths: at N_t = 256 the muscle arm's
 /// α_ct 29 iterations instead of 27 and the sagittal arm's α_qj, a flat
-/// optimum, 26 instead of 22 to 2.9429717 instead of 2.9429684 (Ipopt: a
-/// numerical error at 2.9429691 with `bound_relax_factor=0`), at 512 the sagittal arm's α_qa 20
-/// instead of 18, the other two to their objectives within 1e-6. Without
+/// optimum, 26 instead of 22 to 2.9429717 instead of 2.9429684 (Ipopt
+/// with `bound_relax_factor=0`: a numerical error at 2.9429691), at 512
+/// the sagittal arm's α_qa 20 instead of 18, the other two to their
+/// objectives within 1e-6. Without
 /// the bound on the dual residual, the high jump at N_t = 256 took other
 /// paths too, and a window of 10 changed α_qj alike (`bench --backend
 /// sqp`, with `--grid`).
