@@ -523,9 +523,8 @@ pub(crate) fn solve(kkt: &mut Kkt, qp: &QpProblem, tol: f64, max_iter: usize) ->
     let mut scores: Vec<f64> = Vec::new();
     // The average complementarity of every iteration so far.
     let mut mus: Vec<f64> = Vec::new();
-    // The relative dual residual of each iteration since the rows and the
-    // complementarity were met.
-    let mut floor: Vec<f64> = Vec::new();
+    // Iterations in a row with only the dual residual left (then the score).
+    let mut floor = 0usize;
     loop {
         // Residuals.
         v[..n].copy_from_slice(&y[..n]);
@@ -606,20 +605,15 @@ pub(crate) fn solve(kkt: &mut Kkt, qp: &QpProblem, tol: f64, max_iter: usize) ->
         scores.push(score);
         mus.push(mu);
         // Only the dual residual left, within a hundred times the
-        // tolerance, and it no longer falls: a floor.
-        if rows_met
+        // tolerance, and it no longer falls: a floor. (The QP has not
+        // converged, so the score is that residual.)
+        let only_dual = rows_met
             && rp_norm / pnorm <= tol
             && 10.0 * mu <= tol
             && worst <= tol
-            && rd_norm / gnorm <= 100.0 * tol
-        {
-            floor.push(rd_norm / gnorm);
-        } else {
-            floor.clear();
-        }
-        if floor.len() > DUAL_FLOOR_WINDOW
-            && floor[floor.len() - 1] > 0.5 * floor[floor.len() - 1 - DUAL_FLOOR_WINDOW]
-        {
+            && rd_norm / gnorm <= 100.0 * tol;
+        floor = if only_dual { floor + 1 } else { 0 };
+        if floor > DUAL_FLOOR_WINDOW && score > 0.5 * scores[scores.len() - 1 - DUAL_FLOOR_WINDOW] {
             failure = Some(format!(
                 "stalled: with the rows and the complementarity met, the dual residual fell by less than half in {DUAL_FLOOR_WINDOW} iterations (dual {rd_norm:.1e}, primal {rp_norm:.1e}, mu {mu:.1e})"
             ));
@@ -929,6 +923,15 @@ mod tests {
         solve(&mut kkt, qp, 1e-10, 100)
     }
 
+    /// Asserts that `r` failed with a message starting `prefix` after
+    /// `iterations` iterations; returns the message.
+    fn assert_ended(r: QpResult, prefix: &str, iterations: usize) -> String {
+        let failure = r.failure.unwrap_or_default();
+        assert!(failure.starts_with(prefix), "{failure}");
+        assert_eq!(r.iterations, iterations);
+        failure
+    }
+
     /// min ½d² − 1000 d, 0 ≤ d ≤ 1: d = 1, z_up = 999.
     fn far_bound() -> QpResult {
         let qp = QpProblem {
@@ -1074,14 +1077,11 @@ mod tests {
         // (the 90 % rule never fires), and μ stalls near 0.08. (Without the
         // rule the QP ended after 32 iterations, its multipliers diverging.)
         let r = forbidden_chain(101, 1.02, 1.0);
-        let failure = r.failure.unwrap_or_default();
-        assert!(
-            failure.starts_with(&format!(
-                "the complementarity fell by less than half in {MU_WINDOW} iterations"
-            )),
-            "{failure}"
+        assert_ended(
+            r,
+            &format!("the complementarity fell by less than half in {MU_WINDOW} iterations"),
+            MU_WINDOW,
         );
-        assert_eq!(r.iterations, MU_WINDOW);
     }
 
     #[test]
@@ -1091,13 +1091,9 @@ mod tests {
         // (Without the rule the QP ended 2 iterations later, its
         // multipliers diverging.)
         let r = forbidden_chain(31, 1.2, 0.0);
-        let failure = r.failure.unwrap_or_default();
+        let prefix = format!("{SLOW_ROWS_AFTER} iterations");
+        let failure = assert_ended(r, &prefix, SLOW_ROWS_AFTER);
         assert!(failure.contains("inconsistent"), "{failure}");
-        assert!(
-            failure.starts_with(&format!("{SLOW_ROWS_AFTER} iterations")),
-            "{failure}"
-        );
-        assert_eq!(r.iterations, SLOW_ROWS_AFTER);
     }
 
     #[test]
@@ -1115,14 +1111,8 @@ mod tests {
             row_tol: None,
         };
         let r = run(&[(0, 0)], &[1.0], &[(0, 0)], &[1.0], 1, 1, &qp);
-        let failure = r.failure.unwrap_or_default();
-        assert!(
-            failure.starts_with(&format!(
-                "{STALLED_ROWS_AFTER} iterations removed less than 5 %"
-            )),
-            "{failure}"
-        );
-        assert_eq!(r.iterations, STALLED_ROWS_AFTER);
+        let prefix = format!("{STALLED_ROWS_AFTER} iterations removed less than 5 %");
+        assert_ended(r, &prefix, STALLED_ROWS_AFTER);
     }
 
     #[test]
