@@ -160,6 +160,16 @@ struct Scaling {
     seconds_per_factorization: Vec<Option<f64>>,
     /// Fitted exponent of that time against N_t, where every grid has it.
     factorization_exponent: Option<f64>,
+    /// Factorisations per iteration at each grid, where the backend counts
+    /// them (the SQP: its QPs' Newton steps and face solves, its
+    /// convexification's inertia tests).
+    factorizations_per_iteration: Vec<Option<f64>>,
+    /// Fitted exponent of that count against N_t, where every grid has it.
+    /// The least-squares slopes add up: `exponent` is
+    /// `factorization_exponent` plus this, so the two tell whether time per
+    /// iteration grows in the linear algebra or in the work an iteration
+    /// holds.
+    factorizations_per_iteration_exponent: Option<f64>,
     /// Iterations at each grid.
     iterations: Vec<usize>,
     /// Share of the wall time in our callbacks at each grid.
@@ -210,19 +220,22 @@ fn scaling(runs: &[Run]) -> Vec<Scaling> {
             .zip(&per)
             .map(|(r, p)| (r.nt as f64, *p))
             .collect();
-        let per_factorization: Vec<Option<f64>> = rs
-            .iter()
-            .map(|r| {
-                r.factorizations
-                    .filter(|&k| k > 0)
-                    .map(|k| r.wall_s / k as f64)
-            })
-            .collect();
-        let factorization_points: Option<Vec<(f64, f64)>> = rs
-            .iter()
-            .zip(&per_factorization)
-            .map(|(r, p)| p.map(|p| (r.nt as f64, p)))
-            .collect();
+        // Per grid, from the factorisations where the backend counts them;
+        // fitted where every grid has them.
+        let counted = |f: fn(&Run, f64) -> f64| -> Vec<Option<f64>> {
+            rs.iter()
+                .map(|r| r.factorizations.filter(|&k| k > 0).map(|k| f(r, k as f64)))
+                .collect()
+        };
+        let fitted = |values: &[Option<f64>]| -> Option<f64> {
+            rs.iter()
+                .zip(values)
+                .map(|(r, v)| v.map(|v| (r.nt as f64, v)))
+                .collect::<Option<Vec<_>>>()
+                .map(|points| log_slope(&points))
+        };
+        let per_factorization = counted(|r, k| r.wall_s / k);
+        let count_per_iteration = counted(|r, k| k / r.iterations as f64);
         let memory: Vec<Option<f64>> = rs.iter().map(|r| r.solve_rss_mib).collect();
         let memory_points: Vec<(f64, f64)> = rs
             .iter()
@@ -253,8 +266,10 @@ fn scaling(runs: &[Run]) -> Vec<Scaling> {
                     .map(|r| (r.nt as f64, r.wall_s))
                     .collect::<Vec<_>>(),
             ),
+            factorization_exponent: fitted(&per_factorization),
             seconds_per_factorization: per_factorization,
-            factorization_exponent: factorization_points.map(|p| log_slope(&p)),
+            factorizations_per_iteration_exponent: fitted(&count_per_iteration),
+            factorizations_per_iteration: count_per_iteration,
             iterations: rs.iter().map(|r| r.iterations).collect(),
             callback_share: rs.iter().map(|r| r.callback_s / r.wall_s).collect(),
             solve_rss_mib: memory,
@@ -421,7 +436,7 @@ fn print_scaling(runs: &[Run], scaling: &[Scaling]) {
             }
         );
         println!(
-            "  {:>6} {:>8} {:>8} {:>9} {:>9} {:>5} {:>9} {:>10} {:>7} {:>7} {:>7} {:>8} {:>14}",
+            "  {:>6} {:>8} {:>8} {:>9} {:>9} {:>5} {:>9} {:>10} {:>7} {:>7} {:>7} {:>7} {:>8} {:>14}",
             "N_t",
             "n_var",
             "n_con",
@@ -433,6 +448,7 @@ fn print_scaling(runs: &[Run], scaling: &[Scaling]) {
             "callb%",
             "linsol%",
             "factor%",
+            "fact/it",
             "mem_MiB",
             "objective"
         );
@@ -448,7 +464,7 @@ fn print_scaling(runs: &[Run], scaling: &[Scaling]) {
                 continue;
             };
             println!(
-                "  {:>6} {:>8} {:>8} {:>9} {:>9} {:>5} {:>9.3} {:>10.3e} {:>7.1} {:>7} {:>7} {:>8} {:>14.8e}",
+                "  {:>6} {:>8} {:>8} {:>9} {:>9} {:>5} {:>9.3} {:>10.3e} {:>7.1} {:>7} {:>7} {:>7} {:>8} {:>14.8e}",
                 nt,
                 r.n_vars,
                 r.n_constraints,
@@ -460,18 +476,23 @@ fn print_scaling(runs: &[Run], scaling: &[Scaling]) {
                 100.0 * sc.callback_share[i],
                 sc.linear_solver_share[i].map_or("-".into(), |l| format!("{:.1}", 100.0 * l)),
                 sc.factorization_share[i].map_or("-".into(), |l| format!("{:.1}", 100.0 * l)),
+                sc.factorizations_per_iteration[i].map_or("-".into(), |c| format!("{c:.1}")),
                 sc.solve_rss_mib[i].map_or("-".into(), |m| format!("{m:.1}")),
                 r.objective
             );
         }
         println!(
-            "  p(time/iteration) = {:.2}; p(time) = {:.2}; p(memory) = {}{}",
+            "  p(time/iteration) = {:.2}; p(time) = {:.2}; p(memory) = {}{}{}",
             sc.exponent,
             sc.wall_exponent,
             sc.memory_exponent.map_or("-".into(), |p| format!("{p:.2}")),
             sc.factorization_exponent.map_or(String::new(), |p| format!(
                 "; p(time/factorisation) = {p:.2}"
-            ))
+            )),
+            sc.factorizations_per_iteration_exponent
+                .map_or(String::new(), |p| format!(
+                    "; p(factorisations/iteration) = {p:.2}"
+                ))
         );
     }
 }

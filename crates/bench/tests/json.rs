@@ -26,6 +26,22 @@ fn bench_json(name: &str, args: &[&str]) -> serde_json::Value {
     v
 }
 
+/// The small horizontal arm's α_cc with Ipopt and the SQP, and `extra`.
+fn small_arm_on_both(name: &str, extra: &[&str]) -> serde_json::Value {
+    let mut args = vec![
+        "--backend",
+        "ipopt,sqp",
+        "--model",
+        "arm_horizontal_small",
+        "--criterion",
+        "cc",
+        "--no-variants",
+        "--quiet",
+    ];
+    args.extend_from_slice(extra);
+    bench_json(name, &args)
+}
+
 #[test]
 fn json_has_the_documented_fields() {
     let path = std::env::temp_dir().join(format!("bench-{}.json", std::process::id()));
@@ -130,21 +146,61 @@ fn a_grid_fits_the_growth_of_the_time_per_iteration_and_of_the_whole_solve() {
     assert!(close(&sc["exponent"], slope(per(0), per(1))), "{sc}");
 }
 
+/// The SQP's grid fit splits its time per iteration into the time per
+/// factorisation and the factorisations per iteration: the two slopes add
+/// up to the first. Ipopt counts no factorisations: both are null.
+#[test]
+fn a_grid_splits_the_sqp_s_growth_into_factorisations_and_their_count() {
+    let v = small_arm_on_both("grid-sqp", &["--grid", "16,32"]);
+    let scaling = v["scaling"].as_array().unwrap();
+    let of = |backend: &str| {
+        scaling
+            .iter()
+            .find(|s| s["backend"] == backend)
+            .unwrap_or_else(|| panic!("no {backend} fit in {v}"))
+    };
+    let runs: Vec<&serde_json::Value> = v["runs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|r| r["backend"] == "sqp")
+        .collect();
+    let sqp = of("sqp");
+    let count = |k: usize| {
+        runs[k]["factorizations"].as_f64().unwrap() / runs[k]["iterations"].as_f64().unwrap()
+    };
+    let close = |x: &serde_json::Value, y: f64| (x.as_f64().unwrap() - y).abs() < 1e-9;
+    for k in 0..2 {
+        assert!(
+            close(&sqp["factorizations_per_iteration"][k], count(k)),
+            "{sqp}"
+        );
+    }
+    let slope = (count(1) / count(0)).ln() / 2f64.ln();
+    assert!(
+        close(&sqp["factorizations_per_iteration_exponent"], slope),
+        "{sqp}"
+    );
+    let sum = sqp["factorization_exponent"].as_f64().unwrap()
+        + sqp["factorizations_per_iteration_exponent"]
+            .as_f64()
+            .unwrap();
+    assert!(close(&sqp["exponent"], sum), "{sqp}");
+    let ipopt = of("ipopt");
+    assert!(
+        ipopt["factorizations_per_iteration_exponent"].is_null(),
+        "{ipopt}"
+    );
+    assert_eq!(
+        ipopt["factorizations_per_iteration"],
+        serde_json::json!([null, null]),
+        "{ipopt}"
+    );
+}
+
 #[test]
 fn sqp_runs_count_their_factorisations_and_qp_iterations() {
-    let v = bench_json(
-        "sqp",
-        &[
-            "--backend",
-            "ipopt,sqp",
-            "--model",
-            "arm_horizontal_small",
-            "--criterion",
-            "cc",
-            "--no-variants",
-            "--quiet",
-        ],
-    );
+    let v = small_arm_on_both("sqp", &[]);
     let runs = v["runs"].as_array().unwrap();
     let run = |backend: &str| {
         runs.iter()
