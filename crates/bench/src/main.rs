@@ -161,8 +161,8 @@ struct Scaling {
     /// Fitted exponent of that time against N_t, where every grid has it.
     factorization_exponent: Option<f64>,
     /// Factorisations per iteration at each grid, where the backend counts
-    /// them (the SQP: its QPs' Newton steps and face solves, its
-    /// convexification's inertia tests).
+    /// them (the SQP: every KKT factorisation, its QPs' starting points,
+    /// Newton steps and faces, its convexification's inertia tests).
     factorizations_per_iteration: Vec<Option<f64>>,
     /// Fitted exponent of that count against N_t, where every grid has it.
     /// The least-squares slopes add up: `exponent` is
