@@ -42,6 +42,11 @@ fn small_arm_on_both(name: &str, extra: &[&str]) -> serde_json::Value {
     bench_json(name, &args)
 }
 
+/// Whether a fitted number in the JSON is `y`, to round-off.
+fn close(x: &serde_json::Value, y: f64) -> bool {
+    (x.as_f64().unwrap() - y).abs() < 1e-9
+}
+
 #[test]
 fn json_has_the_documented_fields() {
     let path = std::env::temp_dir().join(format!("bench-{}.json", std::process::id()));
@@ -141,7 +146,6 @@ fn a_grid_fits_the_growth_of_the_time_per_iteration_and_of_the_whole_solve() {
     let wall = |k: usize| runs[k]["wall_s"].as_f64().unwrap();
     let per = |k: usize| wall(k) / runs[k]["iterations"].as_f64().unwrap();
     let slope = |a: f64, b: f64| (b / a).ln() / 2f64.ln();
-    let close = |x: &serde_json::Value, y: f64| (x.as_f64().unwrap() - y).abs() < 1e-9;
     assert!(close(&sc["wall_exponent"], slope(wall(0), wall(1))), "{sc}");
     assert!(close(&sc["exponent"], slope(per(0), per(1))), "{sc}");
 }
@@ -159,17 +163,19 @@ fn a_grid_splits_the_sqp_s_growth_into_factorisations_and_their_count() {
             .find(|s| s["backend"] == backend)
             .unwrap_or_else(|| panic!("no {backend} fit in {v}"))
     };
-    let runs: Vec<&serde_json::Value> = v["runs"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .filter(|r| r["backend"] == "sqp")
-        .collect();
     let sqp = of("sqp");
-    let count = |k: usize| {
-        runs[k]["factorizations"].as_f64().unwrap() / runs[k]["iterations"].as_f64().unwrap()
+    // The SQP's run on the fit's k-th grid.
+    let run = |k: usize| {
+        v["runs"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|r| r["backend"] == "sqp" && r["nt"] == sqp["nt"][k])
+            .unwrap_or_else(|| panic!("no SQP run on grid {k} in {v}"))
     };
-    let close = |x: &serde_json::Value, y: f64| (x.as_f64().unwrap() - y).abs() < 1e-9;
+    let count = |k: usize| {
+        run(k)["factorizations"].as_f64().unwrap() / run(k)["iterations"].as_f64().unwrap()
+    };
     for k in 0..2 {
         assert!(
             close(&sqp["factorizations_per_iteration"][k], count(k)),
